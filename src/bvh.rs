@@ -1,0 +1,457 @@
+//! The acceleration structure: an obvhs CwBvh (8-wide) built from the hittable
+//! triangles, traversed by raypick's own loop.
+//!
+//! obvhs builds the tree; raypick does not use its traversal, whose behaviour gives
+//! wrong answers (../shared/HAZARDS.md: `-0.0` directions, axis-parallel rays, a 1e-4
+//! near clamp, hits at `tmax` rejected, a stack that clamps silently). The loop here
+//! decodes each node's quantised child boxes conservatively (widened by a few ulps),
+//! tests them with a slab test that cannot produce NaN and is widened by the rounding
+//! bound of Ize 2013, honours `[tmin, tmax]` inclusively, and uses a growable stack.
+//! Triangles are copied into BVH order so leaves read contiguous memory. Callers see
+//! triangle ids, never BVH slots.
+//!
+//! Queries: [`Bvh::closest`], [`Bvh::any`], [`Bvh::all`] (every hit sorted by t, one
+//! per triangle) and [`Bvh::count`] (surface crossings: hits at the same t on
+//! triangles that share a vertex count once). Ties in `closest` go to the lowest
+//! triangle id, so results do not depend on the tree.
+
+use crate::intersect::{Kernel, TriangleHit};
+use crate::scene::Scene;
+use glam::{Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::cwbvh::node::CwBvhNode;
+
+/// A hit as the BVH reports it: triangle id plus the kernel's answer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+    pub triangle: u32,
+}
+
+/// How much effort the builder spends: a better tree traces faster.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum BuildQuality {
+    /// Pick from the amount of work: few rays, fastest build.
+    #[default]
+    Auto,
+    Fastest,
+    Fast,
+    Medium,
+    High,
+}
+
+impl BuildQuality {
+    /// Resolves `Auto` for an expected number of rays and triangles.
+    pub fn resolve(self, rays: Option<u64>, triangles: usize) -> BuildQuality {
+        match (self, rays) {
+            (BuildQuality::Auto, Some(n)) if n < 1000 || n < (triangles as u64) / 64 => {
+                BuildQuality::Fastest
+            }
+            (BuildQuality::Auto, Some(n)) if n < (triangles as u64) * 4 => BuildQuality::Fast,
+            (BuildQuality::Auto, _) => BuildQuality::Fast,
+            (q, _) => q,
+        }
+    }
+
+    fn params(self) -> obvhs::BvhBuildParams {
+        use obvhs::BvhBuildParams as P;
+        match self {
+            BuildQuality::Fastest => P::fastest_build(),
+            BuildQuality::Fast | BuildQuality::Auto => P::fast_build(),
+            BuildQuality::Medium => P::medium_build(),
+            // pre-splitting puts a triangle in several leaves; `all` dedupes anyway.
+            BuildQuality::High => P::slow_build(),
+        }
+    }
+}
+
+/// A ray as the BVH traverses it: unit direction, inclusive `[tmin, tmax]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TraceRay {
+    pub origin: Vec3,
+    pub direction: Vec3,
+    pub tmin: f32,
+    pub tmax: f32,
+}
+
+/// The built tree and the triangles in tree order.
+pub struct Bvh {
+    nodes: Vec<CwBvhNode>,
+    /// Slot → triangle id.
+    ids: Vec<u32>,
+    /// Triangle vertices by slot.
+    tris: Vec<[Vec3; 3]>,
+}
+
+/// Per-node constants for the conservative child-box decode.
+const BOX_SLACK: f32 = 4.8e-7;
+/// Relative widening of slab distances (2γ₃, Ize 2013, rounded up).
+const SLAB_SLACK: f32 = 4.0e-7;
+
+impl Bvh {
+    /// Builds over the hittable triangles of `scene`. Runs on a thread with a large
+    /// stack: obvhs's conversion recurses once per tree level, and many coincident
+    /// triangles make a deep tree.
+    pub fn build(scene: &Scene, quality: BuildQuality) -> Bvh {
+        let ids: Vec<u32> = (0..scene.triangles.len() as u32)
+            .filter(|&i| scene.valid[i as usize])
+            .collect();
+        if ids.is_empty() {
+            return Bvh {
+                nodes: Vec::new(),
+                ids,
+                tris: Vec::new(),
+            };
+        }
+        let aabbs: Vec<Aabb> = ids
+            .iter()
+            .map(|&i| {
+                let [a, b, c] = scene.triangles[i as usize];
+                Aabb::new(a.min(b).min(c).into(), a.max(b).max(c).into())
+            })
+            .collect();
+        let params = quality.resolve(None, ids.len()).params();
+        let cw = std::thread::scope(|s| {
+            std::thread::Builder::new()
+                .name("raypick-build".into())
+                .stack_size(1 << 30)
+                .spawn_scoped(s, || {
+                    obvhs::cwbvh::builder::build_cwbvh(
+                        &aabbs,
+                        params,
+                        &mut std::time::Duration::default(),
+                    )
+                })
+                .expect("spawning the BVH build thread")
+                .join()
+                .unwrap_or_else(|p| std::panic::resume_unwind(p))
+        });
+        let slot_ids: Vec<u32> = cw
+            .primitive_indices
+            .iter()
+            .map(|&p| ids[p as usize])
+            .collect();
+        let tris = slot_ids
+            .iter()
+            .map(|&i| scene.triangles[i as usize])
+            .collect();
+        Bvh {
+            nodes: cw.nodes,
+            ids: slot_ids,
+            tris,
+        }
+    }
+
+    /// Number of triangles in the tree.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The nearest hit in `[tmin, tmax]`; ties go to the lowest triangle id.
+    pub fn closest<K: Kernel>(
+        &self,
+        kernel: K,
+        ray: &TraceRay,
+        accept: impl Fn(u32) -> bool,
+    ) -> Option<Hit> {
+        let p = kernel.prepare(ray.origin, ray.direction);
+        let mut best: Option<Hit> = None;
+        let mut tmax = ray.tmax;
+        self.traverse(ray, &mut tmax, |slot, tmax| {
+            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
+                let id = self.ids[slot];
+                if !accept(id) {
+                    return true;
+                }
+                let better = match best {
+                    None => true,
+                    Some(b) => h.t < b.t || (h.t == b.t && id < b.triangle),
+                };
+                if better {
+                    best = Some(hit(h, id));
+                    *tmax = h.t;
+                }
+            }
+            true
+        });
+        best
+    }
+
+    /// Some hit in `[tmin, tmax]`, the first one found.
+    pub fn any<K: Kernel>(
+        &self,
+        kernel: K,
+        ray: &TraceRay,
+        accept: impl Fn(u32) -> bool,
+    ) -> Option<Hit> {
+        let p = kernel.prepare(ray.origin, ray.direction);
+        let mut found = None;
+        let mut tmax = ray.tmax;
+        self.traverse(ray, &mut tmax, |slot, tmax| {
+            match K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
+                Some(h) if accept(self.ids[slot]) => {
+                    found = Some(hit(h, self.ids[slot]));
+                    false
+                }
+                _ => true,
+            }
+        });
+        found
+    }
+
+    /// Every hit in `[tmin, tmax]`, sorted by (t, triangle), one per triangle.
+    pub fn all<K: Kernel>(
+        &self,
+        kernel: K,
+        ray: &TraceRay,
+        accept: impl Fn(u32) -> bool,
+        out: &mut Vec<Hit>,
+    ) {
+        out.clear();
+        let p = kernel.prepare(ray.origin, ray.direction);
+        let mut tmax = ray.tmax;
+        self.traverse(ray, &mut tmax, |slot, tmax| {
+            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
+                if accept(self.ids[slot]) {
+                    out.push(hit(h, self.ids[slot]));
+                }
+            }
+            true
+        });
+        sort_and_dedupe(out);
+    }
+
+    /// Surface crossings in `[tmin, tmax]`.
+    pub fn count<K: Kernel>(
+        &self,
+        kernel: K,
+        ray: &TraceRay,
+        scene: &Scene,
+        scratch: &mut Vec<Hit>,
+    ) -> u32 {
+        self.all(kernel, ray, |_| true, scratch);
+        count_crossings(scratch, scene, ray)
+    }
+
+    /// Walks every leaf slot whose box the ray may cross within `[tmin, *tmax]`,
+    /// nearest boxes first. `visit(slot, tmax)` may shrink `tmax`; returning false
+    /// stops the walk.
+    fn traverse(
+        &self,
+        ray: &TraceRay,
+        tmax: &mut f32,
+        mut visit: impl FnMut(usize, &mut f32) -> bool,
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let o = Vec3A::from(ray.origin);
+        let inv = Vec3A::from(ray.direction).map(robust_inverse);
+        let mut stack: Vec<(u32, f32)> = Vec::with_capacity(64);
+        stack.push((0, ray.tmin));
+        let mut children: [(f32, u8); 8] = [(0.0, 0); 8];
+        while let Some((index, near)) = stack.pop() {
+            if near > *tmax {
+                continue;
+            }
+            let node = &self.nodes[index as usize];
+            let n = hit_children(node, o, inv, ray.tmin, *tmax, &mut children);
+            // Leaves first in near-to-far order, then inner nodes pushed far-to-near.
+            children[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            for &(cnear, slot) in &children[..n] {
+                let meta = node.child_meta[slot as usize];
+                if is_inner(meta) || cnear > *tmax {
+                    continue;
+                }
+                let first = node.primitive_base_idx + (meta & 0x1f) as u32;
+                let count = (meta >> 5).count_ones();
+                for prim in first..first + count {
+                    if !visit(prim as usize, tmax) {
+                        return;
+                    }
+                }
+            }
+            for &(cnear, slot) in children[..n].iter().rev() {
+                let meta = node.child_meta[slot as usize];
+                if is_inner(meta) && cnear <= *tmax {
+                    let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
+                    stack.push((node.child_base_idx + below.count_ones(), cnear));
+                }
+            }
+        }
+    }
+}
+
+fn hit(h: TriangleHit, triangle: u32) -> Hit {
+    Hit {
+        t: h.t,
+        u: h.u,
+        v: h.v,
+        triangle,
+    }
+}
+
+#[inline]
+fn is_inner(meta: u8) -> bool {
+    (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24
+}
+
+/// 1/d, with a huge finite value for zero components so no slab test meets 0·∞.
+#[inline]
+fn robust_inverse(d: f32) -> f32 {
+    if d.abs() < 1e-30 {
+        if d.is_sign_negative() { -1e30 } else { 1e30 }
+    } else {
+        1.0 / d
+    }
+}
+
+/// Tests the node's children against the ray; writes (near, slot) of every hit child.
+#[inline]
+fn hit_children(
+    node: &CwBvhNode,
+    o: Vec3A,
+    inv: Vec3A,
+    tmin: f32,
+    tmax: f32,
+    out: &mut [(f32, u8); 8],
+) -> usize {
+    let p = Vec3A::from(node.p);
+    let ext = Vec3A::new(
+        f32::from_bits((node.e[0] as u32) << 23),
+        f32::from_bits((node.e[1] as u32) << 23),
+        f32::from_bits((node.e[2] as u32) << 23),
+    );
+    let slack = (p.abs() + ext * 256.0) * BOX_SLACK;
+    let mut n = 0;
+    for slot in 0..8 {
+        if node.child_meta[slot] == 0 {
+            continue;
+        }
+        let qmin = Vec3A::new(
+            node.child_min_x[slot] as f32,
+            node.child_min_y[slot] as f32,
+            node.child_min_z[slot] as f32,
+        );
+        let qmax = Vec3A::new(
+            node.child_max_x[slot] as f32,
+            node.child_max_y[slot] as f32,
+            node.child_max_z[slot] as f32,
+        );
+        let bmin = p + ext * qmin - slack;
+        let bmax = p + ext * qmax + slack;
+        let t0 = (bmin - o) * inv;
+        let t1 = (bmax - o) * inv;
+        let near = t0.min(t1).max_element();
+        let far = t0.max(t1).min_element();
+        let near = near - near.abs() * SLAB_SLACK;
+        let far = far + far.abs() * SLAB_SLACK;
+        let near = near.max(tmin);
+        if near <= far.min(tmax) {
+            out[n] = (near, slot as u8);
+            n += 1;
+        }
+    }
+    n
+}
+
+/// Sorts hits by (t, triangle) and keeps one hit per triangle (a triangle can sit in
+/// several leaves when the builder splits it).
+pub fn sort_and_dedupe(hits: &mut Vec<Hit>) {
+    hits.sort_unstable_by(|a, b| a.t.total_cmp(&b.t).then(a.triangle.cmp(&b.triangle)));
+    let mut seen = std::collections::HashSet::new();
+    hits.retain(|h| seen.insert(h.triangle));
+}
+
+/// Counts surface crossings in sorted, deduped hits: hits at (nearly) the same t on
+/// triangles that share a vertex are one crossing when they all face the same way;
+/// where they face both ways the ray grazes a silhouette edge and crosses nothing.
+pub fn count_crossings(hits: &[Hit], scene: &Scene, ray: &TraceRay) -> u32 {
+    let mut count = 0;
+    let mut i = 0;
+    while i < hits.len() {
+        let tol = 1e-5 * hits[i].t.abs().max(1e-30) + 1e-30;
+        let mut j = i + 1;
+        while j < hits.len() && hits[j].t - hits[i].t <= tol.max(hits[j].t.abs() * 1e-5) {
+            j += 1;
+        }
+        count += crossings_in_cluster(&hits[i..j], scene, ray);
+        i = j;
+    }
+    count
+}
+
+fn crossings_in_cluster(cluster: &[Hit], scene: &Scene, ray: &TraceRay) -> u32 {
+    if cluster.len() == 1 {
+        return 1;
+    }
+    // Union-find over "shares a vertex position".
+    let mut parent: Vec<usize> = (0..cluster.len()).collect();
+    fn find(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for a in 0..cluster.len() {
+        for b in a + 1..cluster.len() {
+            let ta = &scene.triangles[cluster[a].triangle as usize];
+            let tb = &scene.triangles[cluster[b].triangle as usize];
+            if ta.iter().any(|p| tb.contains(p)) {
+                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+                parent[ra] = rb;
+            }
+        }
+    }
+    let mut total = 0;
+    for root in 0..cluster.len() {
+        if find(&mut parent, root) != root {
+            continue;
+        }
+        let (mut front, mut back) = (false, false);
+        for (k, h) in cluster.iter().enumerate() {
+            if find(&mut parent, k) == root {
+                if crate::surface::front_facing(scene, h.triangle, ray.direction) {
+                    front = true;
+                } else {
+                    back = true;
+                }
+            }
+        }
+        if !(front && back) {
+            total += 1;
+        }
+    }
+    total
+}
+
+/// Brute force over every hittable triangle: the oracle the tests compare with.
+pub mod brute {
+    use super::*;
+
+    pub fn closest<K: Kernel>(kernel: K, scene: &Scene, ray: &TraceRay) -> Option<Hit> {
+        let mut hits = Vec::new();
+        all(kernel, scene, ray, &mut hits);
+        hits.first().copied()
+    }
+
+    pub fn all<K: Kernel>(kernel: K, scene: &Scene, ray: &TraceRay, out: &mut Vec<Hit>) {
+        out.clear();
+        let p = kernel.prepare(ray.origin, ray.direction);
+        for (i, tri) in scene.triangles.iter().enumerate() {
+            if scene.valid[i] {
+                if let Some(h) = K::intersect(&p, tri, ray.tmin, ray.tmax) {
+                    out.push(hit(h, i as u32));
+                }
+            }
+        }
+        sort_and_dedupe(out);
+    }
+}

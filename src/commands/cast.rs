@@ -1,0 +1,278 @@
+//! `raypick cast`: rays in, hit records out, streamed.
+//!
+//! The pipeline reads a chunk of rays (parsed in parallel), traces and formats the
+//! chunk in parallel, then writes its bytes in input order. Memory holds one chunk
+//! of rays and one chunk of output, whatever the number of rays; output bytes do not
+//! depend on the number of threads. `pick` runs the same pipeline on pixel rays.
+
+use super::{Loaded, Output, StageTimes};
+use crate::cli::{CastArgs, Misses, OnError, QueryArgs};
+use crate::output::{Format, OutputFormat, Query, Record, Schema};
+use crate::rays::{InputRay, RayDefaults, RaySource};
+use crate::surface::{self, AttributeSet};
+use crate::trace::{Traced, Tracer};
+use crate::{Error, scene::Scene};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Rays per chunk: large enough to keep both cores busy, small enough to bound memory.
+pub const CHUNK: usize = 1 << 16;
+
+/// Everything the pipeline needs to know besides the scene.
+pub struct CastOptions {
+    pub query: Query,
+    pub misses: Misses,
+    pub on_error: OnError,
+    pub format: OutputFormat,
+}
+
+/// Counts for `--stats`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Counts {
+    pub rays: u64,
+    pub hits: u64,
+    pub errors: u64,
+}
+
+pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
+    let started = Instant::now();
+    let q = &args.query;
+    let defaults = ray_defaults(q)?;
+    let mut source = crate::rays::open(args.rays.as_deref(), args.input_format, defaults)?;
+    let loaded = Loaded::load(&args.mesh, common, q.build, None)?;
+    let mut out = Output::open(q.output.as_deref())?;
+    let format = output_format(q);
+    let mut schema = schema_for(q, &loaded.scene)?;
+    schema.error_column = args.on_error == OnError::Record;
+    let opts = CastOptions {
+        query: q.query,
+        misses: q.misses,
+        on_error: args.on_error,
+        format,
+    };
+    let mut tracer = Tracer::new(&loaded.scene, &loaded.bvh);
+    tracer.kernel = q.kernel;
+    tracer.cull = q.cull;
+    let mut times = loaded.times;
+    let counts = pipeline(
+        &tracer,
+        source.as_mut(),
+        &mut schema,
+        &opts,
+        &mut out,
+        &mut times,
+        common.quiet,
+    )?;
+    out.finish()?;
+    times.total = started.elapsed().as_secs_f64();
+    if q.stats {
+        eprintln!("{}", times.json(&counts));
+    }
+    Ok(())
+}
+
+/// `--tmin/--tmax/--line` as ray defaults.
+pub fn ray_defaults(q: &QueryArgs) -> Result<RayDefaults, Error> {
+    let mut d = RayDefaults::default();
+    if q.line {
+        d.tmin = f32::NEG_INFINITY;
+        d.tmax = f32::INFINITY;
+    }
+    if let Some(t) = q.tmin {
+        d.tmin = t;
+    }
+    if let Some(t) = q.tmax {
+        d.tmax = t;
+    }
+    if d.tmin.is_nan() || d.tmax.is_nan() || d.tmin > d.tmax {
+        return Err(Error::usage(format!(
+            "--tmin ({}) must be a number no greater than --tmax ({})",
+            d.tmin, d.tmax
+        )));
+    }
+    Ok(d)
+}
+
+pub fn output_format(q: &QueryArgs) -> OutputFormat {
+    q.format
+        .or_else(|| {
+            q.output
+                .as_deref()
+                .filter(|p| *p != std::path::Path::new("-"))
+                .and_then(OutputFormat::from_path)
+        })
+        .unwrap_or(OutputFormat::Jsonl)
+}
+
+pub fn schema_for(q: &QueryArgs, scene: &Scene) -> Result<Schema, Error> {
+    let attrs = match q.attributes.trim() {
+        "all" => AttributeSet::all(scene),
+        "none" | "" => AttributeSet::default(),
+        list => {
+            let names: Vec<&str> = list.split(',').map(str::trim).collect();
+            AttributeSet::named(scene, &names).map_err(Error::usage)?
+        }
+    };
+    Schema::new(q.query, q.fields.as_deref(), attrs, scene).map_err(Error::usage)
+}
+
+/// Streams every ray of `source` through `tracer` into `out`.
+pub fn pipeline(
+    tracer: &Tracer,
+    source: &mut dyn RaySource,
+    schema: &mut Schema,
+    opts: &CastOptions,
+    out: &mut Output,
+    times: &mut StageTimes,
+    quiet: bool,
+) -> Result<Counts, Error> {
+    let mut counts = Counts::default();
+    let mut chunk: Vec<InputRay> = Vec::with_capacity(CHUNK);
+    let mut records: u64 = 0;
+    let t = Instant::now();
+    let mut more = source.next_chunk(CHUNK, &mut chunk)?;
+    times.read += t.elapsed().as_secs_f64();
+    // CSV columns are fixed by the first chunk: id/pixel columns appear when the
+    // rays carry them.
+    schema.has_id = chunk.iter().any(|r| r.id.is_some());
+    schema.has_pixel = chunk.iter().any(|r| r.pixel.is_some());
+    let schema: &Schema = schema;
+    let format = opts.format.make(schema, tracer.scene);
+    let format = format.as_ref();
+    let mut bytes = Vec::new();
+    format.begin(&mut bytes);
+    out.write(&bytes)?;
+    let mut first = true;
+    loop {
+        if !first {
+            chunk.clear();
+            let t = Instant::now();
+            more = source.next_chunk(CHUNK, &mut chunk)?;
+            times.read += t.elapsed().as_secs_f64();
+        }
+        first = false;
+        if !more || chunk.is_empty() {
+            break;
+        }
+        // The first bad ray stops the run (fail) after everything before it is written.
+        let stop = match opts.on_error {
+            OnError::Fail => chunk.iter().position(|r| r.ray.is_err()),
+            _ => None,
+        };
+        let todo = &chunk[..stop.unwrap_or(chunk.len())];
+        if opts.on_error == OnError::Skip && !quiet {
+            for r in todo.iter().filter(|r| r.ray.is_err()) {
+                eprintln!(
+                    "raypick: warning: {}:{}: skipped: {}",
+                    source.name(),
+                    r.line,
+                    r.ray.as_ref().unwrap_err()
+                );
+            }
+        }
+        let t = Instant::now();
+        let pieces: Vec<(Vec<u8>, u64, Counts)> = todo
+            .par_chunks(1024)
+            .map(|piece| trace_piece(tracer, piece, schema, opts, format))
+            .collect();
+        times.trace += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        for (mut piece, n, c) in pieces {
+            if opts.format == OutputFormat::Json && records > 0 && n > 0 {
+                // Records inside a piece are separated by the formatter; between pieces
+                // the separator goes here so no piece needs to know its neighbours.
+                out.write(b",\n")?;
+            }
+            records += n;
+            counts.rays += c.rays;
+            counts.hits += c.hits;
+            counts.errors += c.errors;
+            out.write(&piece)?;
+            piece.clear();
+        }
+        times.write += t.elapsed().as_secs_f64();
+        if let Some(i) = stop {
+            let bad = &chunk[i];
+            return Err(Error::Ray {
+                source_name: source.name().to_string(),
+                line: bad.line,
+                message: bad.ray.as_ref().unwrap_err().clone(),
+            });
+        }
+    }
+    bytes.clear();
+    format.end(records, &mut bytes);
+    out.write(&bytes)?;
+    Ok(counts)
+}
+
+/// Traces and formats a run of consecutive rays; returns bytes, records, counts.
+fn trace_piece(
+    tracer: &Tracer,
+    piece: &[InputRay],
+    schema: &Schema,
+    opts: &CastOptions,
+    format: &dyn Format,
+) -> (Vec<u8>, u64, Counts) {
+    let mut bytes = Vec::with_capacity(piece.len() * 160);
+    let mut n: u64 = 0;
+    let mut counts = Counts::default();
+    let mut emit = |rec: &Record, bytes: &mut Vec<u8>| {
+        format.record(rec, n, bytes);
+        n += 1;
+    };
+    for input in piece {
+        counts.rays += 1;
+        let ray = match &input.ray {
+            Ok(r) => r,
+            Err(message) => {
+                counts.errors += 1;
+                if opts.on_error == OnError::Record {
+                    emit(&Record::Error { input, message }, &mut bytes);
+                }
+                continue;
+            }
+        };
+        let surface_of = |h: &crate::bvh::Hit| {
+            surface::evaluate(tracer.scene, h, ray.direction, &schema.attributes)
+        };
+        match tracer.trace(opts.query, ray) {
+            Traced::One(Some(h)) => {
+                counts.hits += 1;
+                let s = surface_of(&h);
+                emit(
+                    &Record::Hit {
+                        input,
+                        hit_index: None,
+                        surface: &s,
+                    },
+                    &mut bytes,
+                );
+            }
+            Traced::All(hits) if !hits.is_empty() => {
+                counts.hits += hits.len() as u64;
+                for (k, h) in hits.iter().enumerate() {
+                    let s = surface_of(h);
+                    emit(
+                        &Record::Hit {
+                            input,
+                            hit_index: Some(k as u32),
+                            surface: &s,
+                        },
+                        &mut bytes,
+                    );
+                }
+            }
+            Traced::Count(count) => {
+                counts.hits += (count > 0) as u64;
+                emit(&Record::Count { input, count }, &mut bytes);
+            }
+            Traced::One(None) | Traced::All(_) => {
+                if opts.misses == Misses::Keep {
+                    emit(&Record::Miss { input }, &mut bytes);
+                }
+            }
+        }
+    }
+    (bytes, n, counts)
+}

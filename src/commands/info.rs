@@ -1,0 +1,131 @@
+//! `raypick info`: what was loaded, as text for people or one JSON object for scripts.
+//!
+//! The JSON object has at least: `triangles` (world space, after instancing),
+//! `vertices`, `meshes`, `primitives`, `nodes`, `instances`, `materials`, `cameras`
+//! (name, kind and parameters), `bounds` (`min`, `max`, or null when nothing can be
+//! hit), `attributes` (names), `skipped` (`points`, `lines`, `degenerate`) and
+//! `warnings`.
+
+use crate::Error;
+use crate::cli::{Common, InfoArgs};
+use crate::scene::{Projection, Scene};
+use serde_json::{Value, json};
+
+pub fn run(args: &InfoArgs, common: &Common) -> Result<(), Error> {
+    let quiet = Common {
+        quiet: true,
+        ..common.clone()
+    };
+    let scene = super::load_scene(&args.mesh, &quiet)?;
+    let report = report(&scene);
+    let text = if args.json {
+        report.to_string()
+    } else {
+        human(&args.mesh.display().to_string(), &report)
+    };
+    let mut out = super::Output::open(None)?;
+    out.write(text.as_bytes())?;
+    out.write(b"\n")?;
+    out.finish()
+}
+
+/// The `info --json` object.
+pub fn report(scene: &Scene) -> Value {
+    let bounds = scene
+        .bounds()
+        .map(|b| json!({"min": b.min.to_array(), "max": b.max.to_array()}));
+    let cameras: Vec<Value> = scene
+        .cameras
+        .iter()
+        .map(|c| {
+            let mut v = match &c.projection {
+                Projection::Perspective {
+                    yfov,
+                    aspect_ratio,
+                    znear,
+                    zfar,
+                } => json!({
+                    "kind": "perspective", "yfov": yfov, "aspect_ratio": aspect_ratio,
+                    "znear": znear, "zfar": zfar,
+                }),
+                Projection::Orthographic {
+                    xmag,
+                    ymag,
+                    znear,
+                    zfar,
+                } => json!({
+                    "kind": "orthographic", "xmag": xmag, "ymag": ymag,
+                    "znear": znear, "zfar": zfar,
+                }),
+            };
+            v["index"] = json!(c.index);
+            v["name"] = json!(c.name);
+            v["node"] = json!(c.node);
+            v
+        })
+        .collect();
+    let mut attributes = vec!["normal".to_string()];
+    attributes.extend(
+        scene
+            .attributes
+            .iter()
+            .map(|a| a.name.clone())
+            .filter(|n| n != "normal"),
+    );
+    let t = &scene.tables;
+    json!({
+        "triangles": scene.triangles.len(),
+        "vertices": t.vertices,
+        "meshes": t.mesh_names.len(),
+        "mesh_names": t.mesh_names,
+        "primitives": t.primitives,
+        "nodes": t.nodes,
+        "instances": t.instances,
+        "materials": t.materials,
+        "cameras": cameras,
+        "bounds": bounds,
+        "attributes": attributes,
+        "normals_in_file": scene.attribute("normal").is_some(),
+        "skipped": scene.skipped,
+        "warnings": scene.warnings,
+    })
+}
+
+fn human(name: &str, r: &Value) -> String {
+    let mut s = format!("{name}\n");
+    let line = |s: &mut String, k: &str, v: &Value| s.push_str(&format!("  {k:<12} {v}\n"));
+    for k in [
+        "triangles",
+        "vertices",
+        "meshes",
+        "primitives",
+        "nodes",
+        "instances",
+    ] {
+        line(&mut s, k, &r[k]);
+    }
+    line(
+        &mut s,
+        "materials",
+        &json!(r["materials"].as_array().map_or(0, |a| a.len())),
+    );
+    line(&mut s, "attributes", &r["attributes"]);
+    match &r["bounds"] {
+        Value::Null => s.push_str("  bounds       none (nothing can be hit)\n"),
+        b => s.push_str(&format!(
+            "  bounds       min {} max {}\n",
+            b["min"], b["max"]
+        )),
+    }
+    line(&mut s, "skipped", &r["skipped"]);
+    for c in r["cameras"].as_array().into_iter().flatten() {
+        s.push_str(&format!("  camera       {c}\n"));
+    }
+    for w in r["warnings"].as_array().into_iter().flatten() {
+        s.push_str(&format!(
+            "  warning      {}\n",
+            w.as_str().unwrap_or_default()
+        ));
+    }
+    s.trim_end().to_string()
+}

@@ -1,0 +1,67 @@
+//! The errors raypick reports to its user.
+//!
+//! Every error that reaches `main` is the user's input being wrong (exit code 2) or
+//! the machine failing us (I/O, exit code 2 as well, since the run did not do what
+//! was asked). Each message names the file, line or flag that is wrong, in words.
+//! A miss is never an error.
+
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A mesh file is malformed.
+    #[error("{path}: {message}")]
+    Mesh { path: PathBuf, message: String },
+    /// A ray line is malformed: `rays.csv:17: ...`.
+    #[error("{source_name}:{line}: {message}")]
+    Ray {
+        source_name: String,
+        line: u64,
+        message: String,
+    },
+    /// A flag or camera field is wrong.
+    #[error("{0}")]
+    Usage(String),
+    /// Writing to stdout failed because the reader went away (`| head`): not an error
+    /// for the user, main exits 0.
+    #[error("broken pipe")]
+    BrokenPipe,
+}
+
+impl Error {
+    pub fn io(path: &Path, source: std::io::Error) -> Error {
+        Error::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub fn mesh(path: &Path, message: impl Into<String>) -> Error {
+        Error::Mesh {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+
+    pub fn usage(message: impl Into<String>) -> Error {
+        Error::Usage(message.into())
+    }
+
+    /// Maps a write error: a closed pipe becomes [`Error::BrokenPipe`].
+    pub fn write(path: &Path, source: std::io::Error) -> Error {
+        if source.kind() == std::io::ErrorKind::BrokenPipe {
+            Error::BrokenPipe
+        } else {
+            Error::io(path, source)
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,44 @@
+//! Ray-triangle kernels: the seed document's method and the watertight production
+//! kernel, behind one signature.
+//!
+//! A kernel answers one question: does this ray hit this triangle inside
+//! `[tmin, tmax]` (both ends included), and if so at which `t` and barycentrics
+//! `(u, v)`, where the hit is `(1-u-v)·A + u·B + v·C`. `t` is in units of the
+//! direction's length; callers pass unit directions, so `t` is a distance. Both
+//! kernels report hits on either side (culling is the caller's choice), and both
+//! return `None`, never NaN, for degenerate triangles and parallel rays.
+//! Per-ray set-up (the watertight shear, for example) is done once in
+//! [`Kernel::prepare`] and reused for every triangle the BVH offers.
+
+pub mod seed;
+pub mod watertight;
+
+use glam::Vec3;
+
+/// A hit on one triangle: distance and barycentrics of B and C.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    pub t: f32,
+    pub u: f32,
+    pub v: f32,
+}
+
+/// One ray-triangle test, with per-ray state computed once.
+pub trait Kernel: Sync + Send + Copy {
+    type Prepared: Copy + Send + Sync;
+    fn prepare(&self, origin: Vec3, direction: Vec3) -> Self::Prepared;
+    fn intersect(p: &Self::Prepared, tri: &[Vec3; 3], tmin: f32, tmax: f32) -> Option<TriangleHit>;
+}
+
+/// `--kernel seed|watertight`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum KernelKind {
+    /// Woop, Benthin, Wald 2013: no ray slips through a shared edge or vertex.
+    #[default]
+    Watertight,
+    /// The seed document's method: ray-plane intersection, then barycentrics.
+    Seed,
+}
+
+pub use seed::Seed;
+pub use watertight::Watertight;

@@ -1,0 +1,1 @@
+//! EXR render passes (being written: issue 4).

@@ -1,0 +1,221 @@
+//! JSON Lines and JSON hit records. This doc is the wire format.
+//!
+//! One compact object per line, no spaces, fields in this order (each only when the
+//! schema has it, see `--fields`):
+//!
+//! ```text
+//! ray, id?, pixel?, hit, hit_index (query all), t, position, u, v, triangle, face,
+//! mesh, mesh_name, primitive, node, node_name, instance, material, front_facing,
+//! geometric_normal, <attributes...>
+//! ```
+//!
+//! - `ray`: 0-based data-line index; `id`: the input id, verbatim; `pixel`: `[x,y]`.
+//! - A miss is `{"ray":N,"hit":false}` (plus `id` / `pixel`).
+//! - `count` records are `{"ray":N,"count":K}`.
+//! - `--on-error record` writes `{"ray":N,"error":"..."}` for a bad line.
+//! - Vectors are arrays; `node`, `node_name`, `mesh_name`, `material` are null when
+//!   absent; an attribute the triangle lacks is null; numbers are shortest
+//!   round-trip; non-finite attribute values are null.
+//!
+//! JSON output is the same records as one array, one record per line:
+//! `[\n{...},\n{...}\n]`.
+
+use super::{Field, Format, Record, Schema, push_f32, push_int};
+use crate::scene::{NONE, Scene};
+use crate::surface::SurfaceHit;
+use glam::Vec3;
+
+pub struct Jsonl<'a> {
+    schema: &'a Schema,
+    scene: &'a Scene,
+    array: bool,
+}
+
+impl<'a> Jsonl<'a> {
+    pub fn new(schema: &'a Schema, scene: &'a Scene, array: bool) -> Self {
+        Jsonl {
+            schema,
+            scene,
+            array,
+        }
+    }
+}
+
+struct Obj<'o> {
+    out: &'o mut Vec<u8>,
+    first: bool,
+}
+
+impl Obj<'_> {
+    fn key(&mut self, k: &str) {
+        self.out.push(if self.first { b'{' } else { b',' });
+        self.first = false;
+        push_str(self.out, k);
+        self.out.push(b':');
+    }
+    fn close(self) {
+        if self.first {
+            self.out.push(b'{');
+        }
+        self.out.push(b'}');
+    }
+}
+
+/// Appends `s` as a JSON string.
+pub fn push_str(out: &mut Vec<u8>, s: &str) {
+    if s.bytes().all(|b| b >= 0x20 && b != b'"' && b != b'\\') {
+        out.push(b'"');
+        out.extend_from_slice(s.as_bytes());
+        out.push(b'"');
+    } else {
+        serde_json::to_writer(&mut *out, s).expect("writing to a Vec");
+    }
+}
+
+fn push_opt_str(out: &mut Vec<u8>, s: Option<&str>) {
+    match s {
+        Some(s) => push_str(out, s),
+        None => out.extend_from_slice(b"null"),
+    }
+}
+
+fn push_vec(out: &mut Vec<u8>, v: &[f32]) {
+    out.push(b'[');
+    for (i, x) in v.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        push_f32(out, *x, true);
+    }
+    out.push(b']');
+}
+
+fn push_v3(out: &mut Vec<u8>, v: Vec3) {
+    push_vec(out, &[v.x, v.y, v.z]);
+}
+
+impl Jsonl<'_> {
+    fn hit_field(&self, o: &mut Obj, f: Field, s: &SurfaceHit) {
+        let name = f.name(&self.schema.attributes);
+        o.key(name);
+        let out = &mut *o.out;
+        match f {
+            Field::T => push_f32(out, s.t, true),
+            Field::Position => push_v3(out, s.position),
+            Field::U => push_f32(out, s.u, true),
+            Field::V => push_f32(out, s.v, true),
+            Field::Triangle => push_int(out, s.triangle),
+            Field::Face => push_int(out, s.face),
+            Field::Mesh => push_int(out, s.mesh),
+            Field::MeshName => push_opt_str(out, self.scene.mesh_name(s.mesh)),
+            Field::Primitive => push_int(out, s.primitive),
+            Field::Node if s.node == NONE => out.extend_from_slice(b"null"),
+            Field::Node => push_int(out, s.node),
+            Field::NodeName => push_opt_str(
+                out,
+                (s.node != NONE)
+                    .then(|| self.scene.node_name(s.node))
+                    .flatten(),
+            ),
+            Field::Instance => push_int(out, s.instance),
+            Field::Material => push_opt_str(out, self.scene.material_name(s.material)),
+            Field::FrontFacing => {
+                out.extend_from_slice(if s.front_facing { b"true" } else { b"false" })
+            }
+            Field::GeometricNormal => push_v3(out, s.geometric_normal),
+            Field::Attribute(i) => match s.attributes[i] {
+                Some(v) => push_vec(out, &v[..self.schema.attributes.entries[i].1]),
+                None => out.extend_from_slice(b"null"),
+            },
+            _ => unreachable!("not a hit field"),
+        }
+    }
+}
+
+impl Format for Jsonl<'_> {
+    fn begin(&self, out: &mut Vec<u8>) {
+        if self.array {
+            out.extend_from_slice(b"[\n");
+        }
+    }
+
+    fn record(&self, record: &Record, index: u64, out: &mut Vec<u8>) {
+        if self.array && index > 0 {
+            out.extend_from_slice(b",\n");
+        }
+        let input = record.input();
+        let mut o = Obj { out, first: true };
+        for &f in &self.schema.fields {
+            match f {
+                Field::Ray => {
+                    o.key("ray");
+                    push_int(o.out, input.index);
+                }
+                Field::Id => {
+                    if let Some(id) = &input.id {
+                        o.key("id");
+                        o.out.extend_from_slice(id.0.as_bytes());
+                    }
+                }
+                Field::Pixel => {
+                    if let Some([x, y]) = input.pixel {
+                        o.key("pixel");
+                        o.out.push(b'[');
+                        push_int(o.out, x);
+                        o.out.push(b',');
+                        push_int(o.out, y);
+                        o.out.push(b']');
+                    }
+                }
+                Field::Hit => match record {
+                    Record::Hit { .. } => {
+                        o.key("hit");
+                        o.out.extend_from_slice(b"true");
+                    }
+                    Record::Miss { .. } => {
+                        o.key("hit");
+                        o.out.extend_from_slice(b"false");
+                    }
+                    _ => {}
+                },
+                Field::Count => {
+                    if let Record::Count { count, .. } = record {
+                        o.key("count");
+                        push_int(o.out, *count);
+                    }
+                }
+                Field::HitIndex => {
+                    if let Record::Hit {
+                        hit_index: Some(k), ..
+                    } = record
+                    {
+                        o.key("hit_index");
+                        push_int(o.out, *k);
+                    }
+                }
+                f => {
+                    if let Record::Hit { surface, .. } = record {
+                        self.hit_field(&mut o, f, surface);
+                    }
+                }
+            }
+        }
+        if let Record::Error { message, .. } = record {
+            o.key("error");
+            push_str(o.out, message);
+        }
+        o.close();
+        if !self.array {
+            out.push(b'\n');
+        }
+    }
+
+    fn end(&self, records: u64, out: &mut Vec<u8>) {
+        if self.array {
+            if records > 0 {
+                out.push(b'\n');
+            }
+            out.extend_from_slice(b"]\n");
+        }
+    }
+}

@@ -1,0 +1,317 @@
+//! Hit-record sinks: what `cast` and `pick` print, in JSON Lines, JSON or CSV.
+//!
+//! Casting produces [`Record`]s and never knows the format: a [`Format`] turns one
+//! record into bytes, and since formatting is pure it runs in parallel over a chunk
+//! while the writer stays sequential (output order = input order). A new format is
+//! one file and one arm in [`OutputFormat`]. The [`Schema`] fixes the fields and
+//! their order once per run (DESIGN.md, "Hit records").
+
+pub mod csv;
+pub mod exr;
+pub mod jsonl;
+pub mod png;
+
+use crate::rays::InputRay;
+use crate::scene::Scene;
+use crate::surface::{AttributeSet, SurfaceHit};
+
+/// One output record.
+#[derive(Clone, Copy, Debug)]
+pub enum Record<'a> {
+    Hit {
+        input: &'a InputRay,
+        hit_index: Option<u32>,
+        surface: &'a SurfaceHit,
+    },
+    Miss {
+        input: &'a InputRay,
+    },
+    Count {
+        input: &'a InputRay,
+        count: u32,
+    },
+    Error {
+        input: &'a InputRay,
+        message: &'a str,
+    },
+}
+
+impl<'a> Record<'a> {
+    pub fn input(&self) -> &'a InputRay {
+        match *self {
+            Record::Hit { input, .. }
+            | Record::Miss { input }
+            | Record::Count { input, .. }
+            | Record::Error { input, .. } => input,
+        }
+    }
+}
+
+/// Turns records into bytes. Implementations are stateless so chunks can be
+/// formatted in parallel; `index` is the record's position in the whole output.
+pub trait Format: Sync {
+    fn begin(&self, out: &mut Vec<u8>);
+    fn record(&self, record: &Record, index: u64, out: &mut Vec<u8>);
+    fn end(&self, records: u64, out: &mut Vec<u8>);
+}
+
+/// `--format jsonl|json|csv`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum OutputFormat {
+    Jsonl,
+    Json,
+    Csv,
+}
+
+impl OutputFormat {
+    /// From an output path's extension; None when it names no format.
+    pub fn from_path(path: &std::path::Path) -> Option<OutputFormat> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "jsonl" | "ndjson" => Some(OutputFormat::Jsonl),
+            "json" => Some(OutputFormat::Json),
+            "csv" => Some(OutputFormat::Csv),
+            _ => None,
+        }
+    }
+
+    pub fn make<'a>(self, schema: &'a Schema, scene: &'a Scene) -> Box<dyn Format + 'a> {
+        match self {
+            OutputFormat::Jsonl => Box::new(jsonl::Jsonl::new(schema, scene, false)),
+            OutputFormat::Json => Box::new(jsonl::Jsonl::new(schema, scene, true)),
+            OutputFormat::Csv => Box::new(csv::Csv::new(schema, scene)),
+        }
+    }
+}
+
+/// A field of a hit record.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Field {
+    Ray,
+    Id,
+    Pixel,
+    Hit,
+    HitIndex,
+    T,
+    Position,
+    U,
+    V,
+    Triangle,
+    Face,
+    Mesh,
+    MeshName,
+    Primitive,
+    Node,
+    NodeName,
+    Instance,
+    Material,
+    FrontFacing,
+    GeometricNormal,
+    Count,
+    /// The attribute at this position of the schema's [`AttributeSet`].
+    Attribute(usize),
+}
+
+impl Field {
+    const NAMED: [(&'static str, Field); 21] = [
+        ("ray", Field::Ray),
+        ("id", Field::Id),
+        ("pixel", Field::Pixel),
+        ("hit", Field::Hit),
+        ("hit_index", Field::HitIndex),
+        ("t", Field::T),
+        ("position", Field::Position),
+        ("u", Field::U),
+        ("v", Field::V),
+        ("triangle", Field::Triangle),
+        ("face", Field::Face),
+        ("mesh", Field::Mesh),
+        ("mesh_name", Field::MeshName),
+        ("primitive", Field::Primitive),
+        ("node", Field::Node),
+        ("node_name", Field::NodeName),
+        ("instance", Field::Instance),
+        ("material", Field::Material),
+        ("front_facing", Field::FrontFacing),
+        ("geometric_normal", Field::GeometricNormal),
+        ("count", Field::Count),
+    ];
+
+    pub fn name<'a>(&self, attrs: &'a AttributeSet) -> &'a str {
+        match self {
+            Field::Attribute(i) => &attrs.entries[*i].0,
+            f => Field::NAMED
+                .iter()
+                .find(|(_, g)| g == f)
+                .map(|(n, _)| *n)
+                .expect("named"),
+        }
+    }
+
+    /// Fields that exist only on hits (misses leave them out or empty).
+    pub fn is_hit_data(&self) -> bool {
+        !matches!(
+            self,
+            Field::Ray | Field::Id | Field::Pixel | Field::Hit | Field::Count
+        )
+    }
+}
+
+/// The query a run answers, which decides the record shape.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Query {
+    #[default]
+    Closest,
+    Any,
+    All,
+    Count,
+}
+
+/// Fields in output order, plus what the run knows about its rays.
+#[derive(Clone, Debug)]
+pub struct Schema {
+    pub fields: Vec<Field>,
+    pub attributes: AttributeSet,
+    /// CSV: an `error` column (`--on-error record`).
+    pub error_column: bool,
+    /// CSV: include `id` / `pixel` columns.
+    pub has_id: bool,
+    pub has_pixel: bool,
+}
+
+impl Schema {
+    /// The default field list for `query`, or the user's `--fields`.
+    pub fn new(
+        query: Query,
+        fields: Option<&[String]>,
+        attributes: AttributeSet,
+        scene: &Scene,
+    ) -> Result<Schema, String> {
+        let fields = match fields {
+            Some(names) => parse_fields(names, &attributes, scene)?,
+            None => default_fields(query, &attributes),
+        };
+        let _ = scene;
+        Ok(Schema {
+            fields,
+            attributes,
+            error_column: false,
+            has_id: true,
+            has_pixel: true,
+        })
+    }
+
+    pub fn has(&self, f: Field) -> bool {
+        self.fields.contains(&f)
+    }
+}
+
+fn default_fields(query: Query, attrs: &AttributeSet) -> Vec<Field> {
+    use Field::*;
+    if query == Query::Count {
+        return vec![Ray, Id, Pixel, Count];
+    }
+    let mut f = vec![Ray, Id, Pixel, Hit];
+    if query == Query::All {
+        f.push(HitIndex);
+    }
+    f.extend([
+        T,
+        Position,
+        U,
+        V,
+        Triangle,
+        Face,
+        Mesh,
+        MeshName,
+        Primitive,
+        Node,
+        NodeName,
+        Instance,
+        Material,
+        FrontFacing,
+        GeometricNormal,
+    ]);
+    f.extend((0..attrs.entries.len()).map(Attribute));
+    f
+}
+
+fn parse_fields(
+    names: &[String],
+    attrs: &AttributeSet,
+    scene: &Scene,
+) -> Result<Vec<Field>, String> {
+    let mut out = Vec::new();
+    for raw in names {
+        let name = raw.trim();
+        let field = Field::NAMED
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, f)| *f)
+            .or_else(|| {
+                attrs
+                    .entries
+                    .iter()
+                    .position(|(n, _, _)| n == name)
+                    .map(Field::Attribute)
+            });
+        match field {
+            Some(f) if !out.contains(&f) => out.push(f),
+            Some(_) => return Err(format!("--fields: {name:?} is listed twice")),
+            None => {
+                let mut known: Vec<&str> = Field::NAMED.iter().map(|(n, _)| *n).collect();
+                known.extend(attrs.entries.iter().map(|(n, _, _)| n.as_str()));
+                let hint = if scene.attributes.iter().any(|a| a.name == name) {
+                    " (it is an attribute: add it to --attributes)"
+                } else {
+                    ""
+                };
+                return Err(format!(
+                    "--fields: unknown field {name:?}{hint}; known: {}",
+                    known.join(",")
+                ));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Appends the shortest round-trip form of `x`; non-finite values as `null` (JSON)
+/// or their name (CSV).
+pub fn push_f32(out: &mut Vec<u8>, x: f32, json: bool) {
+    if x.is_finite() {
+        let mut b = ryu::Buffer::new();
+        let s = b.format_finite(x);
+        out.extend_from_slice(s.strip_suffix(".0").unwrap_or(s).as_bytes());
+    } else if json {
+        out.extend_from_slice(b"null");
+    } else if x.is_nan() {
+        out.extend_from_slice(b"nan");
+    } else if x > 0.0 {
+        out.extend_from_slice(b"inf");
+    } else {
+        out.extend_from_slice(b"-inf");
+    }
+}
+
+pub fn push_int(out: &mut Vec<u8>, x: impl itoa::Integer) {
+    let mut b = itoa::Buffer::new();
+    out.extend_from_slice(b.format(x).as_bytes());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_print_shortest_and_round_trip() {
+        for x in [0.1f32, 1.0, 1.5, -2.0e-7, 3.4028235e38, 1e30, 123456.79] {
+            let mut v = Vec::new();
+            push_f32(&mut v, x, true);
+            let s = String::from_utf8(v).unwrap();
+            assert_eq!(s.parse::<f32>().unwrap(), x, "{s}");
+        }
+        let mut v = Vec::new();
+        push_f32(&mut v, 2.0, true);
+        assert_eq!(v, b"2");
+    }
+}

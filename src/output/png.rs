@@ -1,0 +1,1 @@
+//! PNG previews (being written: issue 4).

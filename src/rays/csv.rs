@@ -1,0 +1,255 @@
+//! CSV rays: `ox,oy,oz,dx,dy,dz[,tmin,tmax][,id]`.
+//!
+//! A header names the columns (any order, case-insensitive, extra columns ignored);
+//! without one, a line of 6 numbers is `ox..dz` and a line of 8 adds `tmin,tmax`.
+//! Whether the first data line is a header is decided by whether its cells are all
+//! numbers. `#` lines and blank lines are skipped but counted for line numbers.
+//! Quoted cells (RFC 4180, within one line) are understood, so ids may hold commas.
+
+use super::{InputRay, LineReader, RayDefaults, RayId, RaySource, make_ray, parse_number};
+use crate::Error;
+use rayon::prelude::*;
+
+/// Column positions of the fields raypick reads.
+#[derive(Clone, Debug, PartialEq)]
+struct Columns {
+    o: [usize; 3],
+    d: [usize; 3],
+    tmin: Option<usize>,
+    tmax: Option<usize>,
+    id: Option<usize>,
+    /// Minimum number of cells a line must have (None = exactly 6 or 8, headerless).
+    headerless: bool,
+}
+
+pub struct CsvSource {
+    reader: LineReader,
+    defaults: RayDefaults,
+    columns: Option<Columns>,
+    index: u64,
+    buf: Vec<u8>,
+    pending: Option<(u64, String)>,
+}
+
+impl CsvSource {
+    pub fn new(reader: LineReader, defaults: RayDefaults) -> CsvSource {
+        CsvSource {
+            reader,
+            defaults,
+            columns: None,
+            index: 0,
+            buf: Vec::new(),
+            pending: None,
+        }
+    }
+
+    fn fatal(&self, line: u64, message: String) -> Error {
+        Error::Ray {
+            source_name: self.reader.name().to_string(),
+            line,
+            message,
+        }
+    }
+
+    /// Reads the first meaningful line: a header, or the first data line.
+    fn read_header(&mut self) -> Result<(), Error> {
+        while let Some(line) = self.reader.next_line(&mut self.buf)? {
+            let text = String::from_utf8_lossy(&self.buf).into_owned();
+            let t = text.trim();
+            if t.is_empty() || t.starts_with('#') {
+                continue;
+            }
+            let cells = split(t);
+            if cells.iter().all(|c| parse_number(c).is_some()) {
+                self.columns = Some(Columns {
+                    o: [0, 1, 2],
+                    d: [3, 4, 5],
+                    tmin: Some(6),
+                    tmax: Some(7),
+                    id: None,
+                    headerless: true,
+                });
+                self.pending = Some((line, text));
+            } else {
+                self.columns = Some(header_columns(&cells).map_err(|m| self.fatal(line, m))?);
+            }
+            return Ok(());
+        }
+        Ok(())
+    }
+}
+
+fn header_columns(cells: &[String]) -> Result<Columns, String> {
+    let find = |name: &str| {
+        cells
+            .iter()
+            .position(|c| c.trim().eq_ignore_ascii_case(name))
+    };
+    let need = |name: &str| {
+        find(name).ok_or_else(|| {
+            format!(
+                "the header has no {name:?} column (it needs ox,oy,oz,dx,dy,dz; found: {})",
+                cells.join(",")
+            )
+        })
+    };
+    Ok(Columns {
+        o: [need("ox")?, need("oy")?, need("oz")?],
+        d: [need("dx")?, need("dy")?, need("dz")?],
+        tmin: find("tmin"),
+        tmax: find("tmax"),
+        id: find("id"),
+        headerless: false,
+    })
+}
+
+impl RaySource for CsvSource {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+        if self.columns.is_none() {
+            self.read_header()?;
+            if self.columns.is_none() {
+                return Ok(false);
+            }
+        }
+        let mut lines: Vec<(u64, u64, String)> = Vec::with_capacity(max.min(1 << 16));
+        if let Some((line, text)) = self.pending.take() {
+            lines.push((self.index, line, text));
+            self.index += 1;
+        }
+        while lines.len() < max {
+            let Some(line) = self.reader.next_line(&mut self.buf)? else {
+                break;
+            };
+            let t = self.buf.trim_ascii();
+            if t.is_empty() || t.starts_with(b"#") {
+                continue;
+            }
+            lines.push((self.index, line, String::from_utf8_lossy(t).into_owned()));
+            self.index += 1;
+        }
+        if lines.is_empty() {
+            return Ok(false);
+        }
+        let cols = self.columns.as_ref().expect("header read");
+        let defaults = &self.defaults;
+        out.par_extend(
+            lines
+                .into_par_iter()
+                .map(|(index, line, text)| parse_line(index, line, &text, cols, defaults)),
+        );
+        Ok(true)
+    }
+
+    fn name(&self) -> &str {
+        self.reader.name()
+    }
+}
+
+fn parse_line(
+    index: u64,
+    line: u64,
+    text: &str,
+    cols: &Columns,
+    defaults: &RayDefaults,
+) -> InputRay {
+    let cells = split(text);
+    let mut id = None;
+    let ray = (|| {
+        if cols.headerless && cells.len() != 6 && cells.len() != 8 {
+            return Err(format!(
+                "expected 6 numbers (ox,oy,oz,dx,dy,dz) or 8 (with tmin,tmax), found {} cells",
+                cells.len()
+            ));
+        }
+        if let Some(i) = cols.id {
+            id = cells
+                .get(i)
+                .filter(|c| !c.is_empty())
+                .map(|c| RayId::from_text(c));
+        }
+        let names = ["ox", "oy", "oz", "dx", "dy", "dz"];
+        let mut v = [0f64; 6];
+        for (k, col) in cols.o.iter().chain(&cols.d).enumerate() {
+            let cell = cells
+                .get(*col)
+                .ok_or_else(|| format!("missing {} (column {})", names[k], col + 1))?;
+            v[k] = parse_number(cell)
+                .ok_or_else(|| format!("{} is not a number: {:?}", names[k], cell))?;
+        }
+        let opt = |col: Option<usize>, name: &str| -> Result<Option<f64>, String> {
+            match col.and_then(|c| cells.get(c)) {
+                None => Ok(None),
+                Some(c) if c.trim().is_empty() => Ok(None),
+                Some(c) => parse_number(c)
+                    .map(Some)
+                    .ok_or_else(|| format!("{name} is not a number: {c:?}")),
+            }
+        };
+        let tmin = opt(cols.tmin, "tmin")?;
+        let tmax = opt(cols.tmax, "tmax")?;
+        make_ray([v[0], v[1], v[2]], [v[3], v[4], v[5]], tmin, tmax, defaults)
+    })();
+    InputRay {
+        index,
+        line,
+        id,
+        pixel: None,
+        ray,
+    }
+}
+
+/// Splits one CSV line into cells, honouring double quotes.
+pub fn split(line: &str) -> Vec<String> {
+    let mut cells = Vec::new();
+    let mut cell = String::new();
+    let mut chars = line.chars().peekable();
+    let mut quoted = false;
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', false) if cell.trim().is_empty() => {
+                cell.clear();
+                quoted = true;
+            }
+            ('"', true) => {
+                if chars.peek() == Some(&'"') {
+                    cell.push('"');
+                    chars.next();
+                } else {
+                    quoted = false;
+                }
+            }
+            (',', false) => cells.push(std::mem::take(&mut cell).trim().to_string()),
+            (c, _) => cell.push(c),
+        }
+    }
+    cells.push(cell.trim().to_string());
+    cells
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_understands_quotes() {
+        assert_eq!(
+            split("1, 2 ,\"a,b\",\"x\"\"y\""),
+            vec!["1", "2", "a,b", "x\"y"]
+        );
+        assert_eq!(split(""), vec![""]);
+    }
+
+    #[test]
+    fn header_in_any_order() {
+        let cells: Vec<String> = "id,dz,dy,dx,oz,oy,ox,extra"
+            .split(',')
+            .map(String::from)
+            .collect();
+        let c = header_columns(&cells).unwrap();
+        assert_eq!(c.o, [6, 5, 4]);
+        assert_eq!(c.d, [3, 2, 1]);
+        assert_eq!(c.id, Some(0));
+        let bad: Vec<String> = vec!["ox".into(), "oy".into()];
+        assert!(header_columns(&bad).unwrap_err().contains("\"oz\""));
+    }
+}

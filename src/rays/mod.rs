@@ -1,0 +1,350 @@
+//! Ray sources: CSV, JSON Lines and JSON files or pipes, and cameras.
+//!
+//! A source hands out rays in chunks, in input order, so `cast` holds one chunk at a
+//! time however many rays come in. Each input ray carries its data-line index (`ray`
+//! in the output), its 1-based line number in the file (for error messages) and the
+//! user's `id`, echoed back verbatim. Parsing of a chunk's lines runs in parallel;
+//! the line splitting is sequential and cheap. A bad line is an [`InputRay`] whose
+//! `ray` is `Err(message)`; the caller decides whether it stops the run.
+
+pub mod camera;
+pub mod csv;
+pub mod json;
+
+use crate::Error;
+use glam::Vec3;
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+/// A validated ray: finite origin, unit direction, `tmin <= tmax`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    pub origin: Vec3,
+    pub direction: Vec3,
+    pub tmin: f32,
+    pub tmax: f32,
+}
+
+/// The user's id for a ray, kept as JSON text so it is echoed exactly.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RayId(pub Box<str>);
+
+impl RayId {
+    /// From a CSV cell: numbers stay numbers, anything else becomes a JSON string.
+    pub fn from_text(s: &str) -> RayId {
+        let is_number = s.parse::<f64>().map(|x| x.is_finite()).unwrap_or(false)
+            && serde_json::from_str::<serde_json::Number>(s).is_ok();
+        if is_number {
+            RayId(s.into())
+        } else {
+            RayId(serde_json::to_string(s).expect("strings serialise").into())
+        }
+    }
+
+    /// The id as CSV shows it: strings unquoted, others as their JSON text.
+    pub fn as_text(&self) -> std::borrow::Cow<'_, str> {
+        if self.0.starts_with('"') {
+            serde_json::from_str::<String>(&self.0)
+                .map(std::borrow::Cow::Owned)
+                .unwrap_or(std::borrow::Cow::Borrowed(&self.0))
+        } else {
+            std::borrow::Cow::Borrowed(&self.0)
+        }
+    }
+}
+
+/// One data line of the input.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputRay {
+    /// Position among the data lines, from 0.
+    pub index: u64,
+    /// 1-based line number in the file (header included).
+    pub line: u64,
+    pub id: Option<RayId>,
+    /// Pixel (column, row) when the ray comes from a camera.
+    pub pixel: Option<[u32; 2]>,
+    pub ray: Result<Ray, String>,
+}
+
+/// Ray defaults that the command line sets: `--tmin`, `--tmax`, `--line`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayDefaults {
+    pub tmin: f32,
+    pub tmax: f32,
+}
+
+impl Default for RayDefaults {
+    fn default() -> Self {
+        RayDefaults {
+            tmin: 0.0,
+            tmax: f32::INFINITY,
+        }
+    }
+}
+
+/// Anything that yields rays in order, a chunk at a time.
+pub trait RaySource: Send {
+    /// Appends up to `max` rays to `out`; returns false once the input is exhausted
+    /// and nothing was appended. Errors here are fatal (I/O, a bad header).
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error>;
+
+    /// The name used in messages (`rays.csv`, `<stdin>`).
+    fn name(&self) -> &str;
+}
+
+/// Input formats.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RayFormat {
+    Csv,
+    Jsonl,
+    Json,
+}
+
+/// Builds a validated [`Ray`], naming the field that is wrong.
+pub fn make_ray(
+    origin: [f64; 3],
+    direction: [f64; 3],
+    tmin: Option<f64>,
+    tmax: Option<f64>,
+    defaults: &RayDefaults,
+) -> Result<Ray, String> {
+    let o = Vec3::new(origin[0] as f32, origin[1] as f32, origin[2] as f32);
+    let d = Vec3::new(
+        direction[0] as f32,
+        direction[1] as f32,
+        direction[2] as f32,
+    );
+    if !o.is_finite() {
+        return Err(format!(
+            "origin ({}, {}, {}) is not finite",
+            origin[0], origin[1], origin[2]
+        ));
+    }
+    if !d.is_finite() {
+        return Err(format!(
+            "direction ({}, {}, {}) is not finite",
+            direction[0], direction[1], direction[2]
+        ));
+    }
+    let len = d.as_dvec3().length();
+    if len == 0.0 || !len.is_finite() {
+        return Err("direction is zero".to_string());
+    }
+    // Normalise in f64; +0.0 turns any -0.0 component into +0.0.
+    let direction = (d.as_dvec3() / len).as_vec3() + Vec3::ZERO;
+    let tmin = tmin.map_or(defaults.tmin, |t| t as f32);
+    let tmax = tmax.map_or(defaults.tmax, |t| t as f32);
+    if tmin.is_nan() || tmax.is_nan() {
+        return Err("tmin and tmax must be numbers".to_string());
+    }
+    if tmin > tmax {
+        return Err(format!("tmin ({tmin}) is greater than tmax ({tmax})"));
+    }
+    Ok(Ray {
+        origin: o,
+        direction,
+        tmin,
+        tmax,
+    })
+}
+
+/// Opens `--rays FILE|-`, choosing the format from `format`, the extension, or (on
+/// stdin and unknown extensions) the first non-blank byte.
+pub fn open(
+    path: Option<&Path>,
+    format: Option<RayFormat>,
+    defaults: RayDefaults,
+) -> Result<Box<dyn RaySource>, Error> {
+    let (name, reader): (String, Box<dyn Read + Send>) = match path {
+        None => ("<stdin>".to_string(), Box::new(std::io::stdin())),
+        Some(p) if p == Path::new("-") => ("<stdin>".to_string(), Box::new(std::io::stdin())),
+        Some(p) => {
+            let f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
+            (p.display().to_string(), Box::new(f))
+        }
+    };
+    let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), &name);
+    let by_ext = path.and_then(
+        |p| match p.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "csv" | "txt" => Some(RayFormat::Csv),
+            "jsonl" | "ndjson" => Some(RayFormat::Jsonl),
+            "json" => Some(RayFormat::Json),
+            _ => None,
+        },
+    );
+    let format = match format.or(by_ext) {
+        Some(f) => f,
+        None => match reader.first_non_blank_byte()? {
+            Some(b'{') => RayFormat::Jsonl,
+            Some(b'[') => RayFormat::Json,
+            _ => RayFormat::Csv,
+        },
+    };
+    Ok(match format {
+        RayFormat::Csv => Box::new(csv::CsvSource::new(reader, defaults)),
+        RayFormat::Jsonl => Box::new(json::JsonlSource::new(reader, defaults)),
+        RayFormat::Json => Box::new(json::JsonArraySource::new(reader, defaults)),
+    })
+}
+
+/// Longest input line accepted: a line this long is an error, not an allocation.
+pub const MAX_LINE: usize = 1 << 20;
+
+/// Reads lines with their numbers, refusing unbounded lines.
+pub struct LineReader {
+    inner: BufReader<Box<dyn Read + Send>>,
+    name: String,
+    line: u64,
+}
+
+impl LineReader {
+    pub fn new(inner: BufReader<Box<dyn Read + Send>>, name: &str) -> LineReader {
+        LineReader {
+            inner,
+            name: name.to_string(),
+            line: 0,
+        }
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Peeks at the first byte that is not whitespace, consuming only whitespace.
+    pub fn first_non_blank_byte(&mut self) -> Result<Option<u8>, Error> {
+        let name = PathBuf::from(&self.name);
+        let err = |e| Error::io(&name, e);
+        loop {
+            let buf = self.inner.fill_buf().map_err(err)?;
+            if buf.is_empty() {
+                return Ok(None);
+            }
+            match buf.iter().position(|b| !b.is_ascii_whitespace()) {
+                Some(i) => {
+                    let newlines = buf[..i].iter().filter(|b| **b == b'\n').count() as u64;
+                    self.inner.consume(i);
+                    self.line += newlines;
+                    return Ok(Some(self.inner.fill_buf().map_err(err)?[0]));
+                }
+                None => {
+                    let n = buf.len();
+                    self.line += buf.iter().filter(|b| **b == b'\n').count() as u64;
+                    self.inner.consume(n);
+                }
+            }
+        }
+    }
+
+    /// The next line (without its newline) and its 1-based number, or None at end.
+    pub fn next_line(&mut self, buf: &mut Vec<u8>) -> Result<Option<u64>, Error> {
+        buf.clear();
+        let n = (&mut self.inner)
+            .take(MAX_LINE as u64 + 1)
+            .read_until(b'\n', buf)
+            .map_err(|e| Error::io(&PathBuf::from(&self.name), e))?;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.line += 1;
+        if buf.len() > MAX_LINE && buf.last() != Some(&b'\n') {
+            return Err(Error::Ray {
+                source_name: self.name.clone(),
+                line: self.line,
+                message: format!("line is longer than {MAX_LINE} bytes"),
+            });
+        }
+        if buf.last() == Some(&b'\n') {
+            buf.pop();
+            if buf.last() == Some(&b'\r') {
+                buf.pop();
+            }
+        }
+        Ok(Some(self.line))
+    }
+
+    /// Reads raw bytes (for the JSON array scanner).
+    pub fn fill(&mut self) -> Result<&[u8], Error> {
+        let name = self.name.clone();
+        self.inner
+            .fill_buf()
+            .map_err(|e| Error::io(&PathBuf::from(name), e))
+    }
+
+    pub fn consume(&mut self, n: usize) {
+        self.inner.consume(n)
+    }
+
+    /// The current line number (lines fully or partly read so far).
+    pub fn line(&self) -> u64 {
+        self.line
+    }
+
+    pub fn add_lines(&mut self, n: u64) {
+        self.line += n
+    }
+}
+
+/// Parses a number cell: plain decimal, exponent, `inf`, `-inf`.
+pub fn parse_number(s: &str) -> Option<f64> {
+    let s = s.trim();
+    let lower = s.to_ascii_lowercase();
+    match lower.as_str() {
+        "inf" | "+inf" | "infinity" | "+infinity" => Some(f64::INFINITY),
+        "-inf" | "-infinity" => Some(f64::NEG_INFINITY),
+        "nan" | "+nan" | "-nan" => Some(f64::NAN),
+        _ => s.parse::<f64>().ok(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn negative_zero_directions_become_positive_zero() {
+        let r = make_ray(
+            [0.0; 3],
+            [-0.0, -0.0, -1.0],
+            None,
+            None,
+            &RayDefaults::default(),
+        )
+        .unwrap();
+        assert!(r.direction.x.is_sign_positive() && r.direction.y.is_sign_positive());
+        assert_eq!(r.direction.z, -1.0);
+    }
+
+    #[test]
+    fn bad_rays_say_why() {
+        let d = RayDefaults::default();
+        assert!(
+            make_ray([0.0; 3], [0.0; 3], None, None, &d)
+                .unwrap_err()
+                .contains("zero")
+        );
+        assert!(
+            make_ray([f64::NAN, 0.0, 0.0], [1.0, 0.0, 0.0], None, None, &d)
+                .unwrap_err()
+                .contains("origin")
+        );
+        assert!(
+            make_ray([0.0; 3], [f64::INFINITY, 0.0, 0.0], None, None, &d)
+                .unwrap_err()
+                .contains("direction")
+        );
+        assert!(
+            make_ray([0.0; 3], [1.0, 0.0, 0.0], Some(2.0), Some(1.0), &d)
+                .unwrap_err()
+                .contains("tmin")
+        );
+        assert!(make_ray([1e300, 0.0, 0.0], [1.0, 0.0, 0.0], None, None, &d).is_err());
+    }
+
+    #[test]
+    fn ids_keep_their_json_kind() {
+        assert_eq!(&*RayId::from_text("17").0, "17");
+        assert_eq!(&*RayId::from_text("a,b").0, "\"a,b\"");
+        assert_eq!(RayId::from_text("x\"y").as_text(), "x\"y");
+        assert_eq!(&*RayId::from_text("nan").0, "\"nan\"");
+    }
+}

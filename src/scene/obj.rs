@@ -1,0 +1,408 @@
+//! Wavefront OBJ loading, through tobj, with the file cleaned first.
+//!
+//! tobj aborts or silently changes geometry on files that real exporters write
+//! (../shared/HAZARDS.md), so the text is prepared before tobj sees it, keeping line
+//! numbers intact: UTF-16 and BOMs are decoded, invalid UTF-8 is replaced, backslash
+//! continuations are joined, `l` and `p` elements and `usemtl` without a name are
+//! blanked (lines and points are counted, not triangulated). tobj then parses with
+//! `triangulate: false`, and raypick fans each polygon itself so every triangle keeps
+//! the id of the face it came from. Objects and groups become meshes (a `usemtl`
+//! switch inside a group stays in the same mesh). A missing .mtl is a warning.
+//! When tobj still rejects the text, the first line it rejects is found by bisection
+//! so the message can say `file.obj:17: ...`.
+
+use super::{Attribute, AttributeKind, NONE, Part, Scene, TriangleSource};
+use crate::Error;
+use glam::Vec3;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Loads an OBJ file (and its .mtl libraries, when they can be read).
+pub fn load(path: &Path) -> Result<Scene, Error> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let mut warnings = Vec::new();
+    let text = decode_text(&bytes, &mut warnings);
+    let cleaned = clean(&text);
+    for w in &cleaned.warnings {
+        warnings.push(w.clone());
+    }
+    let dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
+    let mtl_warnings = std::cell::RefCell::new(Vec::new());
+    let loader = |p: &Path| load_mtl(&dir, p, &mut mtl_warnings.borrow_mut());
+    let (models, materials) = match parse(&cleaned.text, &loader) {
+        Ok(r) => r,
+        Err(e) => {
+            let quiet = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+            let line = first_bad_line(&cleaned.text, &quiet);
+            let what = describe(e);
+            return Err(Error::mesh(
+                path,
+                match line {
+                    Some(l) => format!("line {l}: {what}"),
+                    None => what,
+                },
+            ));
+        }
+    };
+    warnings.extend(mtl_warnings.into_inner());
+    let materials: Vec<String> = match materials {
+        Ok(m) => m.into_iter().map(|m| m.name).collect(),
+        Err(_) => Vec::new(),
+    };
+    let mut scene = Scene {
+        warnings,
+        ..Scene::default()
+    };
+    scene.tables.materials = materials;
+    scene.skipped.lines = cleaned.lines;
+    scene.skipped.points = cleaned.points;
+    build(&mut scene, &models);
+    Ok(scene)
+}
+
+type Parsed = (
+    Vec<tobj::Model>,
+    Result<Vec<tobj::Material>, tobj::LoadError>,
+);
+
+fn parse(
+    text: &str,
+    loader: &dyn Fn(&Path) -> tobj::MTLLoadResult,
+) -> Result<Parsed, tobj::LoadError> {
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ignore_points: false,
+        ignore_lines: false,
+    };
+    let mut reader = std::io::Cursor::new(text.as_bytes());
+    tobj::load_obj_buf(&mut reader, &options, loader)
+}
+
+/// The 1-based number of the first line whose prefix makes tobj fail.
+fn first_bad_line(text: &str, loader: &dyn Fn(&Path) -> tobj::MTLLoadResult) -> Option<usize> {
+    let ends: Vec<usize> = text
+        .match_indices('\n')
+        .map(|(i, _)| i + 1)
+        .chain(std::iter::once(text.len()))
+        .collect();
+    let fails = |n: usize| parse(&text[..ends[n - 1]], loader).is_err();
+    let (mut lo, mut hi) = (1usize, ends.len());
+    if !fails(hi) {
+        return None;
+    }
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if fails(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    Some(lo)
+}
+
+fn describe(e: tobj::LoadError) -> String {
+    use tobj::LoadError as L;
+    match e {
+        L::FaceVertexOutOfBounds => "a face refers to a vertex that does not exist".into(),
+        L::FaceTexCoordOutOfBounds => {
+            "a face refers to a texture coordinate that does not exist".into()
+        }
+        L::FaceNormalOutOfBounds => "a face refers to a normal that does not exist".into(),
+        L::ScalingByZeroError => "a vertex has w = 0".into(),
+        L::PositionParseError => "a vertex position is not three numbers".into(),
+        other => format!("not a valid OBJ file ({other})"),
+    }
+}
+
+/// Reads a material library next to the OBJ; problems become warnings.
+fn load_mtl(dir: &Path, name: &Path, warnings: &mut Vec<String>) -> tobj::MTLLoadResult {
+    let full = dir.join(name);
+    let bytes = match std::fs::read(&full) {
+        Ok(b) => b,
+        Err(e) => {
+            warnings.push(format!(
+                "material library {} could not be read ({e}): material names come from usemtl only where known",
+                full.display()
+            ));
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
+    };
+    let mut w = Vec::new();
+    let text = decode_text(&bytes, &mut w);
+    let mut kept = String::with_capacity(text.len());
+    for line in text.lines() {
+        let t = line.trim();
+        if t == "newmtl" || (t.starts_with("newmtl") && t[6..].trim().is_empty()) {
+            warnings.push(format!(
+                "{}: a material without a name was ignored",
+                full.display()
+            ));
+            kept.push_str("newmtl raypick_unnamed_material\n");
+            continue;
+        }
+        kept.push_str(line);
+        kept.push('\n');
+    }
+    let r = tobj::load_mtl_buf(&mut std::io::Cursor::new(kept.as_bytes()));
+    if let Err(e) = &r {
+        warnings.push(format!("{}: {e}: materials ignored", full.display()));
+    }
+    r
+}
+
+/// Bytes to text: UTF-16 with a BOM is decoded, a UTF-8 BOM dropped, invalid UTF-8
+/// replaced (a warning says so).
+pub(crate) fn decode_text(bytes: &[u8], warnings: &mut Vec<String>) -> String {
+    let utf16 = |be: bool| {
+        let units: Vec<u16> = bytes[2..]
+            .chunks_exact(2)
+            .map(|c| {
+                if be {
+                    u16::from_be_bytes([c[0], c[1]])
+                } else {
+                    u16::from_le_bytes([c[0], c[1]])
+                }
+            })
+            .collect();
+        String::from_utf16_lossy(&units)
+    };
+    match bytes {
+        [0xFE, 0xFF, ..] => utf16(true),
+        [0xFF, 0xFE, ..] => utf16(false),
+        [0xEF, 0xBB, 0xBF, rest @ ..] => lossy(rest, warnings),
+        _ => lossy(bytes, warnings),
+    }
+}
+
+fn lossy(bytes: &[u8], warnings: &mut Vec<String>) -> String {
+    match std::str::from_utf8(bytes) {
+        Ok(s) => s.to_string(),
+        Err(_) => {
+            warnings.push("the file is not valid UTF-8; invalid bytes were replaced".into());
+            String::from_utf8_lossy(bytes).into_owned()
+        }
+    }
+}
+
+struct Cleaned {
+    text: String,
+    lines: usize,
+    points: usize,
+    warnings: Vec<String>,
+}
+
+/// Prepares OBJ text for tobj, one output line per input line.
+fn clean(text: &str) -> Cleaned {
+    let mut out = String::with_capacity(text.len() + 16);
+    let mut lines = 0;
+    let mut points = 0;
+    let mut warnings = Vec::new();
+    let mut pending = String::new();
+    let mut blanks = 0usize;
+    for raw in text.split('\n') {
+        let raw = raw.strip_suffix('\r').unwrap_or(raw);
+        if let Some(body) = raw.strip_suffix('\\') {
+            pending.push_str(body);
+            pending.push(' ');
+            blanks += 1;
+            continue;
+        }
+        pending.push_str(raw);
+        let line = std::mem::take(&mut pending);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("l") => {
+                lines += words.count().saturating_sub(1);
+            }
+            Some("p") => points += words.count(),
+            Some("usemtl") if words.next().is_none() => {
+                warnings.push("a usemtl without a material name was ignored".into());
+            }
+            _ => out.push_str(&line),
+        }
+        out.push('\n');
+        for _ in 0..blanks {
+            out.push('\n');
+        }
+        blanks = 0;
+    }
+    Cleaned {
+        text: out,
+        lines,
+        points,
+        warnings,
+    }
+}
+
+/// Fans tobj's polygons into the scene, one part per (mesh, material).
+fn build(scene: &mut Scene, models: &[tobj::Model]) {
+    let mut normal = Attribute::new("normal", AttributeKind::Normal, 3);
+    let mut texcoord = Attribute::new("texcoord_0", AttributeKind::Generic, 2);
+    let mut color = Attribute::new("color_0", AttributeKind::Generic, 3);
+    let mut part_of: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut mesh: u32 = 0;
+    let mut face_in_mesh: u32 = 0;
+    for (i, model) in models.iter().enumerate() {
+        if i > 0 && model.name != models[i - 1].name {
+            mesh += 1;
+            face_in_mesh = 0;
+        }
+        if scene.tables.mesh_names.len() <= mesh as usize {
+            scene.tables.mesh_names.push(Some(model.name.clone()));
+        }
+        let m = &model.mesh;
+        let name = &model.name;
+        let positions = &m.positions;
+        let nverts = positions.len() / 3;
+        scene.tables.vertices += nverts;
+        let has_tc = check(
+            &m.texcoord_indices,
+            m.indices.len(),
+            "texcoord_0",
+            name,
+            scene,
+        );
+        let has_n = check(&m.normal_indices, m.indices.len(), "normal", name, scene);
+        let has_c = !m.vertex_color.is_empty() && {
+            let ok = m.vertex_color.len() == positions.len();
+            if !ok {
+                scene.warnings.push(format!(
+                    "object {name:?}: only some vertices have colours; color_0 dropped"
+                ));
+            }
+            ok
+        };
+        let material = m
+            .material_id
+            .filter(|id| *id < scene.tables.materials.len())
+            .map_or(NONE, |id| id as u32);
+        let part = *part_of.entry((mesh, material)).or_insert_with(|| {
+            scene.parts.push(Part {
+                mesh,
+                primitive: 0,
+                node: NONE,
+                instance: 0,
+                material,
+                mirrored: false,
+            });
+            scene.parts.len() as u32 - 1
+        });
+        let (tc_base, n_base, c_base) = (
+            (texcoord.values.len() / 2) as u32,
+            (normal.values.len() / 3) as u32,
+            (color.values.len() / 3) as u32,
+        );
+        if has_tc {
+            texcoord.values.extend_from_slice(&m.texcoords);
+        }
+        if has_n {
+            normal.values.extend_from_slice(&m.normals);
+        }
+        if has_c {
+            color.values.extend_from_slice(&m.vertex_color);
+        }
+        let arities: Vec<u32> = if m.face_arities.is_empty() {
+            vec![3; m.indices.len() / 3]
+        } else {
+            m.face_arities.clone()
+        };
+        let pos = |i: u32| {
+            let i = i as usize * 3;
+            Vec3::new(positions[i], positions[i + 1], positions[i + 2])
+        };
+        let mut start = 0usize;
+        for arity in arities {
+            let n = arity as usize;
+            let corners = start..start + n;
+            start += n;
+            if n < 3 {
+                if n == 1 {
+                    scene.skipped.points += 1;
+                } else {
+                    scene.skipped.lines += 1;
+                }
+                continue;
+            }
+            let idx = &m.indices[corners.clone()];
+            for k in 1..n - 1 {
+                let fan = [corners.start, corners.start + k, corners.start + k + 1];
+                scene
+                    .triangles
+                    .push([pos(idx[0]), pos(idx[k]), pos(idx[k + 1])]);
+                scene.sources.push(TriangleSource {
+                    part,
+                    face: face_in_mesh,
+                });
+                let corner = |on: bool, ix: &[u32], base: u32| {
+                    if on {
+                        fan.map(|c| base + ix[c])
+                    } else {
+                        [NONE; 3]
+                    }
+                };
+                texcoord
+                    .corners
+                    .push(corner(has_tc, &m.texcoord_indices, tc_base));
+                normal
+                    .corners
+                    .push(corner(has_n, &m.normal_indices, n_base));
+                color.corners.push(corner(has_c, &m.indices, c_base));
+            }
+            face_in_mesh += 1;
+        }
+    }
+    scene.tables.primitives = scene.parts.len();
+    for a in [normal, texcoord, color] {
+        if !a.values.is_empty() && a.corners.iter().any(|c| c[0] != NONE) {
+            scene.attributes.push(a);
+        }
+    }
+}
+
+/// An attribute index array must match the position index array one to one.
+fn check(indices: &[u32], expected: usize, what: &str, object: &str, scene: &mut Scene) -> bool {
+    if indices.is_empty() {
+        return false;
+    }
+    if indices.len() != expected {
+        scene.warnings.push(format!(
+            "object {object:?}: only some faces have {what}; {what} dropped for this object"
+        ));
+        return false;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clean_keeps_line_numbers_and_drops_lines_and_points() {
+        let c = clean("v 0 0 0\nl 1 2 3\np 1\nf 1 \\\n 2 3\nusemtl\n");
+        assert_eq!(c.text.lines().count(), 6);
+        assert_eq!(c.lines, 2);
+        assert_eq!(c.points, 1);
+        assert!(c.text.contains("f 1   2 3"));
+        assert_eq!(c.warnings.len(), 1);
+    }
+
+    #[test]
+    fn utf16_with_bom_is_decoded() {
+        let s = "v 1 2 3\n";
+        let mut b = vec![0xFE, 0xFF];
+        for u in s.encode_utf16() {
+            b.extend_from_slice(&u.to_be_bytes());
+        }
+        assert_eq!(decode_text(&b, &mut Vec::new()), s);
+    }
+
+    #[test]
+    fn bisection_finds_the_bad_line() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\nf 1 2 3\n";
+        let quiet = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+        assert_eq!(first_bad_line(text, &quiet), Some(5));
+    }
+}

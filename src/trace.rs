@@ -1,0 +1,117 @@
+//! Tracing one ray against a scene: the query, the kernel and culling, chosen once.
+//!
+//! [`Tracer`] is what `cast`, `pick`, `render` and `bench` share: it dispatches the
+//! kernel choice to a monomorphised BVH walk and applies `--cull` with the facing
+//! rule of [`crate::surface`], so every command answers the same question the same
+//! way.
+
+use crate::bvh::{Bvh, Hit, TraceRay};
+use crate::intersect::{KernelKind, Seed, Watertight};
+use crate::output::Query;
+use crate::rays::Ray;
+use crate::scene::Scene;
+use crate::surface;
+
+/// `--cull none|back|front`: which side's hits are dropped.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Cull {
+    #[default]
+    None,
+    Back,
+    Front,
+}
+
+/// The answer to one query for one ray.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Traced {
+    /// closest / any: at most one hit.
+    One(Option<Hit>),
+    /// all: every hit, sorted by t.
+    All(Vec<Hit>),
+    Count(u32),
+}
+
+#[derive(Clone, Copy)]
+pub struct Tracer<'a> {
+    pub scene: &'a Scene,
+    pub bvh: &'a Bvh,
+    pub kernel: KernelKind,
+    pub cull: Cull,
+}
+
+impl<'a> Tracer<'a> {
+    pub fn new(scene: &'a Scene, bvh: &'a Bvh) -> Self {
+        Tracer {
+            scene,
+            bvh,
+            kernel: KernelKind::default(),
+            cull: Cull::None,
+        }
+    }
+
+    fn accept(&self, d: glam::Vec3) -> impl Fn(u32) -> bool + '_ {
+        move |tri| match self.cull {
+            Cull::None => true,
+            Cull::Back => surface::front_facing(self.scene, tri, d),
+            Cull::Front => !surface::front_facing(self.scene, tri, d),
+        }
+    }
+
+    pub fn closest(&self, ray: &Ray) -> Option<Hit> {
+        let r = trace_ray(ray);
+        let accept = self.accept(ray.direction);
+        match self.kernel {
+            KernelKind::Watertight => self.bvh.closest(Watertight, &r, accept),
+            KernelKind::Seed => self.bvh.closest(Seed, &r, accept),
+        }
+    }
+
+    pub fn any(&self, ray: &Ray) -> Option<Hit> {
+        let r = trace_ray(ray);
+        let accept = self.accept(ray.direction);
+        match self.kernel {
+            KernelKind::Watertight => self.bvh.any(Watertight, &r, accept),
+            KernelKind::Seed => self.bvh.any(Seed, &r, accept),
+        }
+    }
+
+    pub fn all(&self, ray: &Ray, out: &mut Vec<Hit>) {
+        let r = trace_ray(ray);
+        let accept = self.accept(ray.direction);
+        match self.kernel {
+            KernelKind::Watertight => self.bvh.all(Watertight, &r, accept, out),
+            KernelKind::Seed => self.bvh.all(Seed, &r, accept, out),
+        }
+    }
+
+    /// Surface crossings (culling does not apply: a crossing is a crossing).
+    pub fn count(&self, ray: &Ray, scratch: &mut Vec<Hit>) -> u32 {
+        let r = trace_ray(ray);
+        match self.kernel {
+            KernelKind::Watertight => self.bvh.count(Watertight, &r, self.scene, scratch),
+            KernelKind::Seed => self.bvh.count(Seed, &r, self.scene, scratch),
+        }
+    }
+
+    pub fn trace(&self, query: Query, ray: &Ray) -> Traced {
+        match query {
+            Query::Closest => Traced::One(self.closest(ray)),
+            Query::Any => Traced::One(self.any(ray)),
+            Query::All => {
+                let mut v = Vec::new();
+                self.all(ray, &mut v);
+                Traced::All(v)
+            }
+            Query::Count => Traced::Count(self.count(ray, &mut Vec::new())),
+        }
+    }
+}
+
+pub fn trace_ray(ray: &Ray) -> TraceRay {
+    TraceRay {
+        origin: ray.origin,
+        direction: ray.direction,
+        tmin: ray.tmin,
+        tmax: ray.tmax,
+    }
+}
