@@ -65,3 +65,23 @@ impl Error {
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+thread_local! {
+    static CATCHING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f`, turning a panic inside it into `None`: the last line of defence around
+/// third-party parsers that panic on malformed input (inputs are checked first;
+/// this only catches what the checks missed). The panic hook stays quiet for
+/// panics caught here.
+pub fn catch_panic<T>(f: impl FnOnce() -> T) -> Option<T> {
+    CATCHING.with(|c| c.set(true));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(f));
+    CATCHING.with(|c| c.set(false));
+    r.ok()
+}
+
+/// True while [`catch_panic`] runs on this thread.
+pub fn panic_is_caught() -> bool {
+    CATCHING.with(|c| c.get())
+}

@@ -10,6 +10,7 @@ pub mod bvh;
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod generate;
 pub mod intersect;
 pub mod output;
 pub mod random;

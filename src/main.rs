@@ -1,15 +1,25 @@
 //! The `raypick` binary: parse, run, map the error to an exit code.
+//!
+//! Exit codes: 0 success (a closed stdout counts as success), 2 bad input or a
+//! failed run, with one `raypick: error: ...` line on stderr. A panic would be a
+//! bug; it is still reported in one line with exit code 2, never a backtrace.
 
 use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = raypick::cli::Cli::parse();
-    match raypick::commands::run(cli) {
-        Ok(()) | Err(raypick::Error::BrokenPipe) => ExitCode::SUCCESS,
-        Err(e) => {
+    std::panic::set_hook(Box::new(|info| {
+        if !raypick::error::panic_is_caught() {
+            eprintln!("raypick: error: internal error (please report): {info}");
+        }
+    }));
+    match std::panic::catch_unwind(|| raypick::commands::run(cli)) {
+        Ok(Ok(())) | Ok(Err(raypick::Error::BrokenPipe)) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
             eprintln!("raypick: error: {e}");
             ExitCode::from(2)
         }
+        Err(_) => ExitCode::from(2),
     }
 }

@@ -33,7 +33,7 @@ pub fn run(args: &InfoArgs, common: &Common) -> Result<(), Error> {
 pub fn report(scene: &Scene) -> Value {
     let bounds = scene
         .bounds()
-        .map(|b| json!({"min": b.min.to_array(), "max": b.max.to_array()}));
+        .map(|b| json!({"min": v3(b.min), "max": v3(b.max)}));
     let cameras: Vec<Value> = scene
         .cameras
         .iter()
@@ -45,8 +45,9 @@ pub fn report(scene: &Scene) -> Value {
                     znear,
                     zfar,
                 } => json!({
-                    "kind": "perspective", "yfov": yfov, "aspect_ratio": aspect_ratio,
-                    "znear": znear, "zfar": zfar,
+                    "kind": "perspective", "yfov": f32_value(*yfov),
+                    "aspect_ratio": aspect_ratio.map(f32_value),
+                    "znear": f32_value(*znear), "zfar": zfar.map(f32_value),
                 }),
                 Projection::Orthographic {
                     xmag,
@@ -54,8 +55,9 @@ pub fn report(scene: &Scene) -> Value {
                     znear,
                     zfar,
                 } => json!({
-                    "kind": "orthographic", "xmag": xmag, "ymag": ymag,
-                    "znear": znear, "zfar": zfar,
+                    "kind": "orthographic", "xmag": f32_value(*xmag),
+                    "ymag": f32_value(*ymag), "znear": f32_value(*znear),
+                    "zfar": f32_value(*zfar),
                 }),
             };
             v["index"] = json!(c.index);
@@ -89,6 +91,20 @@ pub fn report(scene: &Scene) -> Value {
         "skipped": scene.skipped,
         "warnings": scene.warnings,
     })
+}
+
+/// A float as JSON in its shortest f32 form (not the f64 widening of it).
+pub fn f32_value(x: f32) -> Value {
+    if !x.is_finite() {
+        return Value::Null;
+    }
+    let mut b = Vec::new();
+    crate::output::push_f32(&mut b, x, true);
+    serde_json::from_slice(&b).unwrap_or(Value::Null)
+}
+
+fn v3(v: glam::Vec3) -> Value {
+    Value::Array(v.to_array().into_iter().map(f32_value).collect())
 }
 
 fn human(name: &str, r: &Value) -> String {

@@ -76,7 +76,8 @@ fn parse(
         ignore_lines: false,
     };
     let mut reader = std::io::Cursor::new(text.as_bytes());
-    tobj::load_obj_buf(&mut reader, &options, loader)
+    guard(|| tobj::load_obj_buf(&mut reader, &options, loader))
+        .unwrap_or(Err(tobj::LoadError::GenericFailure))
 }
 
 /// The 1-based number of the first line whose prefix makes tobj fail.
@@ -142,14 +143,33 @@ fn load_mtl(dir: &Path, name: &Path, warnings: &mut Vec<String>) -> tobj::MTLLoa
             kept.push_str("newmtl raypick_unnamed_material\n");
             continue;
         }
-        kept.push_str(line);
+        kept.push_str(&pad_colour(line));
         kept.push('\n');
     }
-    let r = tobj::load_mtl_buf(&mut std::io::Cursor::new(kept.as_bytes()));
+    let r = guard(|| tobj::load_mtl_buf(&mut std::io::Cursor::new(kept.as_bytes())))
+        .unwrap_or(Err(tobj::LoadError::MaterialParseError));
     if let Err(e) = &r {
         warnings.push(format!("{}: {e}: materials ignored", full.display()));
     }
     r
+}
+
+/// `Ks 0` means `Ks 0 0 0` (MTL: g and b default to r); tobj panics on the short
+/// form, so it is spelled out.
+fn pad_colour(line: &str) -> std::borrow::Cow<'_, str> {
+    let mut words = line.split_whitespace();
+    match (words.next(), words.next(), words.next()) {
+        (Some(k @ ("Ka" | "Kd" | "Ks" | "Ke" | "Tf")), Some(r), None) => {
+            format!("{k} {r} {r} {r}").into()
+        }
+        _ => line.into(),
+    }
+}
+
+/// Runs a tobj call, turning a panic inside it into None (the last line of
+/// defence; the text is cleaned first so known panics do not happen).
+fn guard<T>(f: impl FnOnce() -> T) -> Option<T> {
+    crate::error::catch_panic(f)
 }
 
 /// Bytes to text: UTF-16 with a BOM is decoded, a UTF-8 BOM dropped, invalid UTF-8
@@ -195,6 +215,17 @@ struct Cleaned {
 
 /// Prepares OBJ text for tobj, one output line per input line.
 fn clean(text: &str) -> Cleaned {
+    let (mut coloured, mut plain) = (0usize, 0usize);
+    for line in text.lines() {
+        let mut w = line.split_whitespace();
+        if w.next() == Some("v") {
+            match w.count() {
+                6 | 7 => coloured += 1,
+                _ => plain += 1,
+            }
+        }
+    }
+    let strip_colours = coloured > 0 && plain > 0;
     let mut out = String::with_capacity(text.len() + 16);
     let mut lines = 0;
     let mut points = 0;
@@ -220,6 +251,12 @@ fn clean(text: &str) -> Cleaned {
             Some("usemtl") if words.next().is_none() => {
                 warnings.push("a usemtl without a material name was ignored".into());
             }
+            Some("v") if strip_colours => {
+                let nums: Vec<&str> = words.collect();
+                let keep = if nums.len() >= 6 { 3 } else { nums.len() };
+                out.push_str("v ");
+                out.push_str(&nums[..keep].join(" "));
+            }
             _ => out.push_str(&line),
         }
         out.push('\n');
@@ -227,6 +264,9 @@ fn clean(text: &str) -> Cleaned {
             out.push('\n');
         }
         blanks = 0;
+    }
+    if strip_colours {
+        warnings.push("only some vertices have colours; color_0 dropped".into());
     }
     Cleaned {
         text: out,

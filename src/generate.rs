@@ -1,0 +1,164 @@
+//! Procedural meshes: subdivided icospheres, height-field terrains, triangle soups.
+//!
+//! Tests need closed meshes with exactly known vertices and edges (watertightness),
+//! and benchmarks need scenes of a given size that every machine rebuilds the same;
+//! both come from here, seeded, without files.
+
+use crate::random::SplitMix64;
+use crate::scene::{Part, Scene, TriangleSource, NONE};
+use glam::Vec3;
+use std::collections::HashMap;
+
+/// An indexed triangle mesh.
+#[derive(Clone, Debug, Default)]
+pub struct Mesh {
+    pub positions: Vec<Vec3>,
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl Mesh {
+    /// A single-part scene of this mesh (one OBJ-like mesh, no attributes).
+    pub fn to_scene(&self) -> Scene {
+        let mut scene = Scene::default();
+        scene.parts.push(Part {
+            mesh: 0,
+            primitive: 0,
+            node: NONE,
+            instance: 0,
+            material: NONE,
+            mirrored: false,
+        });
+        scene.tables.mesh_names.push(Some("generated".into()));
+        scene.tables.vertices = self.positions.len();
+        scene.tables.primitives = 1;
+        for (face, t) in self.triangles.iter().enumerate() {
+            scene.triangles.push(t.map(|i| self.positions[i as usize]));
+            scene.sources.push(TriangleSource { part: 0, face: face as u32 });
+        }
+        scene.finish();
+        scene
+    }
+
+    /// Wavefront OBJ text (1-based indices, counter-clockwise faces).
+    pub fn to_obj(&self) -> String {
+        let mut s = String::with_capacity(self.positions.len() * 40 + self.triangles.len() * 24);
+        for p in &self.positions {
+            s.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+        }
+        for t in &self.triangles {
+            s.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
+        }
+        s
+    }
+}
+
+/// An icosphere of the given radius: 20·4^level triangles, counter-clockwise seen
+/// from outside, every edge shared by exactly two triangles.
+pub fn icosphere(level: u32, radius: f32) -> Mesh {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let mut positions: Vec<Vec3> = [
+        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
+        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
+        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut triangles: Vec<[u32; 3]> = vec![
+        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
+        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
+        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
+        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut next = Vec::with_capacity(triangles.len() * 4);
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                positions.push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
+                positions.len() as u32 - 1
+            })
+        };
+        for [a, b, c] in triangles {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        triangles = next;
+    }
+    for p in &mut positions {
+        *p *= radius;
+    }
+    Mesh { positions, triangles }
+}
+
+/// A height field over [0, size]² with `n`×`n` quads (2·n² triangles), seeded hills.
+pub fn terrain(n: u32, size: f32, seed: u64) -> Mesh {
+    let mut rng = SplitMix64::new(seed);
+    let waves: Vec<(f32, f32, f32, f32)> = (0..8)
+        .map(|_| (rng.f32() * 6.0 + 1.0, rng.f32() * 6.0 + 1.0, rng.f32() * 6.3, rng.f32()))
+        .collect();
+    let step = size / n as f32;
+    let mut positions = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (i as f32 * step, j as f32 * step);
+            let h: f32 = waves
+                .iter()
+                .map(|(fx, fz, ph, a)| a * (fx * x / size * 6.3 + ph).sin() * (fz * z / size * 6.3).cos())
+                .sum();
+            positions.push(Vec3::new(x, h * size * 0.05, z));
+        }
+    }
+    let mut triangles = Vec::with_capacity((2 * n * n) as usize);
+    let at = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            triangles.push([a, d, c]);
+            triangles.push([a, c, b]);
+        }
+    }
+    Mesh { positions, triangles }
+}
+
+/// `count` random triangles of edge length about `scale` inside a cube of side `extent`.
+pub fn soup(count: usize, extent: f32, scale: f32, seed: u64) -> Mesh {
+    let mut rng = SplitMix64::new(seed);
+    let mut positions = Vec::with_capacity(count * 3);
+    let mut triangles = Vec::with_capacity(count);
+    for i in 0..count {
+        let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * extent;
+        for _ in 0..3 {
+            positions.push(c + rng.unit_vector() * scale);
+        }
+        let b = (i * 3) as u32;
+        triangles.push([b, b + 1, b + 2]);
+    }
+    Mesh { positions, triangles }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn icosphere_is_closed() {
+        let m = icosphere(2, 1.0);
+        assert_eq!(m.triangles.len(), 320);
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &m.triangles {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        assert!(edges.values().all(|&n| n == 2));
+        // Counter-clockwise from outside: normals point away from the centre.
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|i| m.positions[i as usize]);
+            assert!((b - a).cross(c - a).dot(a + b + c) > 0.0);
+        }
+    }
+}
