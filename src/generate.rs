@@ -5,7 +5,7 @@
 //! both come from here, seeded, without files.
 
 use crate::random::SplitMix64;
-use crate::scene::{Part, Scene, TriangleSource, NONE};
+use crate::scene::{NONE, Part, Scene, TriangleSource};
 use glam::Vec3;
 use std::collections::HashMap;
 
@@ -33,7 +33,10 @@ impl Mesh {
         scene.tables.primitives = 1;
         for (face, t) in self.triangles.iter().enumerate() {
             scene.triangles.push(t.map(|i| self.positions[i as usize]));
-            scene.sources.push(TriangleSource { part: 0, face: face as u32 });
+            scene.sources.push(TriangleSource {
+                part: 0,
+                face: face as u32,
+            });
         }
         scene.finish();
         scene
@@ -57,18 +60,43 @@ impl Mesh {
 pub fn icosphere(level: u32, radius: f32) -> Mesh {
     let t = (1.0 + 5f32.sqrt()) / 2.0;
     let mut positions: Vec<Vec3> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
     ]
     .iter()
     .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
     .collect();
     let mut triangles: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..level {
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
@@ -90,14 +118,24 @@ pub fn icosphere(level: u32, radius: f32) -> Mesh {
     for p in &mut positions {
         *p *= radius;
     }
-    Mesh { positions, triangles }
+    Mesh {
+        positions,
+        triangles,
+    }
 }
 
 /// A height field over [0, size]² with `n`×`n` quads (2·n² triangles), seeded hills.
 pub fn terrain(n: u32, size: f32, seed: u64) -> Mesh {
     let mut rng = SplitMix64::new(seed);
     let waves: Vec<(f32, f32, f32, f32)> = (0..8)
-        .map(|_| (rng.f32() * 6.0 + 1.0, rng.f32() * 6.0 + 1.0, rng.f32() * 6.3, rng.f32()))
+        .map(|_| {
+            (
+                rng.f32() * 6.0 + 1.0,
+                rng.f32() * 6.0 + 1.0,
+                rng.f32() * 6.3,
+                rng.f32(),
+            )
+        })
         .collect();
     let step = size / n as f32;
     let mut positions = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
@@ -106,7 +144,9 @@ pub fn terrain(n: u32, size: f32, seed: u64) -> Mesh {
             let (x, z) = (i as f32 * step, j as f32 * step);
             let h: f32 = waves
                 .iter()
-                .map(|(fx, fz, ph, a)| a * (fx * x / size * 6.3 + ph).sin() * (fz * z / size * 6.3).cos())
+                .map(|(fx, fz, ph, a)| {
+                    a * (fx * x / size * 6.3 + ph).sin() * (fz * z / size * 6.3).cos()
+                })
                 .sum();
             positions.push(Vec3::new(x, h * size * 0.05, z));
         }
@@ -120,7 +160,10 @@ pub fn terrain(n: u32, size: f32, seed: u64) -> Mesh {
             triangles.push([a, c, b]);
         }
     }
-    Mesh { positions, triangles }
+    Mesh {
+        positions,
+        triangles,
+    }
 }
 
 /// `count` random triangles of edge length about `scale` inside a cube of side `extent`.
@@ -136,7 +179,10 @@ pub fn soup(count: usize, extent: f32, scale: f32, seed: u64) -> Mesh {
         let b = (i * 3) as u32;
         triangles.push([b, b + 1, b + 2]);
     }
-    Mesh { positions, triangles }
+    Mesh {
+        positions,
+        triangles,
+    }
 }
 
 #[cfg(test)]

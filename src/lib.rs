@@ -9,6 +9,7 @@
 pub mod bvh;
 pub mod cli;
 pub mod commands;
+pub mod crossing;
 pub mod error;
 pub mod generate;
 pub mod intersect;

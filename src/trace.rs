@@ -88,9 +88,10 @@ impl<'a> Tracer<'a> {
     pub fn count(&self, ray: &Ray, scratch: &mut Vec<Hit>) -> u32 {
         let r = trace_ray(ray);
         match self.kernel {
-            KernelKind::Watertight => self.bvh.count(Watertight, &r, self.scene, scratch),
-            KernelKind::Seed => self.bvh.count(Seed, &r, self.scene, scratch),
+            KernelKind::Watertight => self.bvh.all(Watertight, &r, |_| true, scratch),
+            KernelKind::Seed => self.bvh.all(Seed, &r, |_| true, scratch),
         }
+        crate::crossing::count(scratch, self.scene, ray.direction)
     }
 
     pub fn trace(&self, query: Query, ray: &Ray) -> Traced {
