@@ -1,0 +1,446 @@
+//! The scene graph: which nodes the chosen scene shows, their world transforms,
+//! EXT_mesh_gpu_instancing instances, and cameras.
+//!
+//! The crate accepts node cycles and nodes with two parents, so the walk here is
+//! iterative with a visited set: a node reached twice from the loaded scene is an
+//! error, and hierarchy defects among nodes the scene does not use are warnings.
+//! Transforms are composed in f64 (`parent × matrix`, or `T × R × S`).
+
+use super::Report;
+use super::accessors::{Doc, format};
+use crate::Error;
+use crate::scene::{LoadOptions, Projection, SceneCamera};
+use glam::{DMat4, DQuat, DVec3};
+use gltf::json::accessor::{ComponentType as C, Type};
+use gltf::json::validation::Checked;
+use std::path::Path;
+
+/// One mesh instance placed in the world.
+#[derive(Clone, Debug)]
+pub(super) struct Placement {
+    pub node: usize,
+    pub mesh: usize,
+    /// EXT_mesh_gpu_instancing instance index, else 0.
+    pub instance: u32,
+    pub world: DMat4,
+}
+
+/// What the chosen scene shows.
+#[derive(Debug, Default)]
+pub(super) struct Placed {
+    pub placements: Vec<Placement>,
+    pub cameras: Vec<SceneCamera>,
+    /// Number of placements whose node has a skin.
+    pub skinned: usize,
+}
+
+const INSTANCING: &str = "EXT_mesh_gpu_instancing";
+
+/// The (attribute name, accessor) pairs of a node's EXT_mesh_gpu_instancing.
+pub(super) fn instancing_accessors(root: &gltf::json::Root, n: usize) -> Vec<(String, usize)> {
+    let ext = root
+        .nodes
+        .get(n)
+        .and_then(|node| node.extensions.as_ref())
+        .and_then(|e| e.others.get(INSTANCING));
+    let Some(attrs) = ext
+        .and_then(|e| e.get("attributes"))
+        .and_then(|a| a.as_object())
+    else {
+        return Vec::new();
+    };
+    attrs
+        .iter()
+        .filter_map(|(k, v)| Some((k.clone(), v.as_u64()? as usize)))
+        .collect()
+}
+
+/// Places the chosen scene's meshes and cameras.
+pub(super) fn place(
+    path: &Path,
+    doc: &Doc,
+    options: &LoadOptions,
+    report: &mut Report,
+) -> Result<Placed, Error> {
+    let root = doc.root;
+    let roots = scene_roots(path, root, options, report)?;
+    let mut walk = Walk {
+        doc,
+        visited: vec![false; root.nodes.len()],
+        placed: Placed::default(),
+        camera_placed: vec![false; root.cameras.len()],
+    };
+    for r in roots {
+        walk.subtree(r, report);
+    }
+    check_unused(root, &walk.visited, report);
+    let Walk {
+        mut placed,
+        camera_placed,
+        ..
+    } = walk;
+    for (c, done) in camera_placed.iter().enumerate() {
+        if !done && let Some(cam) = camera(root, c, None, DMat4::IDENTITY, report) {
+            placed.cameras.push(cam);
+        }
+    }
+    Ok(placed)
+}
+
+/// The root nodes to walk: those of `--scene N`, the default scene, scene 0, or
+/// (for a file without scenes) every node without a parent.
+fn scene_roots(
+    path: &Path,
+    root: &gltf::json::Root,
+    options: &LoadOptions,
+    report: &mut Report,
+) -> Result<Vec<usize>, Error> {
+    let count = root.scenes.len();
+    let chosen = match (options.scene, root.scene) {
+        (Some(k), _) if k >= count => {
+            let have = match count {
+                0 => "no scenes".to_string(),
+                1 => "only scene 0".to_string(),
+                n => format!("{n} scenes (0 to {})", n - 1),
+            };
+            return Err(Error::usage(format!(
+                "--scene {k}: {} has {have}",
+                path.display()
+            )));
+        }
+        (Some(k), _) => k,
+        (None, Some(s)) if s.value() >= count => {
+            report.error(format!(
+                "the default scene (\"scene\": {}) does not exist: the file has {count} scenes",
+                s.value()
+            ));
+            return Ok(Vec::new());
+        }
+        (None, Some(s)) => s.value(),
+        (None, None) if count > 0 => 0,
+        (None, None) => {
+            let roots = parentless(root);
+            if !roots.is_empty() {
+                report.warn(format!(
+                    "the file has no scenes: showing all {} nodes that have no parent",
+                    roots.len()
+                ));
+            }
+            return Ok(roots);
+        }
+    };
+    let mut roots = Vec::new();
+    for n in &root.scenes[chosen].nodes {
+        if n.value() >= root.nodes.len() {
+            report.error(format!(
+                "scene {chosen} lists node {}, which does not exist (the file has {} nodes)",
+                n.value(),
+                root.nodes.len()
+            ));
+        } else {
+            roots.push(n.value());
+        }
+    }
+    Ok(roots)
+}
+
+fn parentless(root: &gltf::json::Root) -> Vec<usize> {
+    let mut has_parent = vec![false; root.nodes.len()];
+    for node in &root.nodes {
+        for c in node.children.iter().flatten() {
+            if let Some(h) = has_parent.get_mut(c.value()) {
+                *h = true;
+            }
+        }
+    }
+    (0..root.nodes.len()).filter(|n| !has_parent[*n]).collect()
+}
+
+struct Walk<'a> {
+    doc: &'a Doc<'a>,
+    visited: Vec<bool>,
+    placed: Placed,
+    camera_placed: Vec<bool>,
+}
+
+impl Walk<'_> {
+    /// Walks the subtree under `start` with an explicit stack.
+    fn subtree(&mut self, start: usize, report: &mut Report) {
+        let root = self.doc.root;
+        let mut stack = vec![(start, DMat4::IDENTITY)];
+        while let Some((n, parent)) = stack.pop() {
+            if self.visited[n] {
+                report.error(format!(
+                    "node {n} is reached twice from the scene: the node hierarchy has a cycle or a node with two parents"
+                ));
+                return;
+            }
+            self.visited[n] = true;
+            let node = &root.nodes[n];
+            for p in node_problems(root, n) {
+                report.error(p);
+            }
+            let world = parent * local(node, n, report);
+            self.node_content(n, world, report);
+            for c in node.children.iter().flatten().rev() {
+                if c.value() < root.nodes.len() {
+                    stack.push((c.value(), world));
+                }
+            }
+        }
+    }
+
+    fn node_content(&mut self, n: usize, world: DMat4, report: &mut Report) {
+        let root = self.doc.root;
+        let node = &root.nodes[n];
+        if let Some(c) = node
+            .camera
+            .map(|c| c.value())
+            .filter(|c| *c < root.cameras.len())
+        {
+            self.camera_placed[c] = true;
+            if let Some(cam) = camera(root, c, Some(n), world, report) {
+                self.placed.cameras.push(cam);
+            }
+        }
+        let instances = instances(self.doc, n, report);
+        let Some(mesh) = node
+            .mesh
+            .map(|m| m.value())
+            .filter(|m| *m < root.meshes.len())
+        else {
+            if instances.is_some() {
+                report.warn(format!("node {n} has {INSTANCING} but no mesh; ignored"));
+            }
+            return;
+        };
+        let instances = instances.unwrap_or_else(|| vec![DMat4::IDENTITY]);
+        if node.skin.is_some() {
+            self.placed.skinned += instances.len();
+        }
+        for (i, m) in instances.iter().enumerate() {
+            self.placed.placements.push(Placement {
+                node: n,
+                mesh,
+                instance: i as u32,
+                world: world * *m,
+            });
+        }
+    }
+}
+
+/// References of node `n` that point nowhere.
+fn node_problems(root: &gltf::json::Root, n: usize) -> Vec<String> {
+    let node = &root.nodes[n];
+    let mut out = Vec::new();
+    let mut check = |what: &str, i: Option<usize>, len: usize| {
+        if let Some(i) = i.filter(|i| *i >= len) {
+            out.push(format!(
+                "node {n} refers to {what} {i}, which does not exist"
+            ));
+        }
+    };
+    check("mesh", node.mesh.map(|m| m.value()), root.meshes.len());
+    check("camera", node.camera.map(|m| m.value()), root.cameras.len());
+    check("skin", node.skin.map(|m| m.value()), root.skins.len());
+    for c in node.children.iter().flatten() {
+        check("child node", Some(c.value()), root.nodes.len());
+    }
+    out
+}
+
+/// Defects among nodes the scene does not use are warnings.
+fn check_unused(root: &gltf::json::Root, visited: &[bool], report: &mut Report) {
+    for n in (0..root.nodes.len()).filter(|n| !visited[*n]) {
+        for p in node_problems(root, n) {
+            report.warn(format!(
+                "{p} (the node is not in the loaded scene, so it is ignored)"
+            ));
+        }
+    }
+    let mut reached = vec![false; root.nodes.len()];
+    let mut parents = vec![0usize; root.nodes.len()];
+    let mut stack = parentless(root);
+    while let Some(n) = stack.pop() {
+        if std::mem::replace(&mut reached[n], true) {
+            continue;
+        }
+        for c in root.nodes[n].children.iter().flatten() {
+            if c.value() < root.nodes.len() {
+                parents[c.value()] += 1;
+                stack.push(c.value());
+            }
+        }
+    }
+    let bad: Vec<String> = (0..root.nodes.len())
+        .filter(|n| !visited[*n] && (!reached[*n] || parents[*n] > 1))
+        .map(|n| n.to_string())
+        .collect();
+    if !bad.is_empty() {
+        report.warn(format!(
+            "nodes {} are part of a cycle or have two parents; they are not in the loaded scene, so they are ignored",
+            bad.join(", ")
+        ));
+    }
+}
+
+/// The node's local matrix (its `matrix`, or T × R × S).
+fn local(node: &gltf::json::Node, n: usize, report: &mut Report) -> DMat4 {
+    if let Some(m) = node.matrix {
+        if node.translation.is_some() || node.rotation.is_some() || node.scale.is_some() {
+            report.warn(format!(
+                "node {n} has both a matrix and translation/rotation/scale; the matrix is used"
+            ));
+        }
+        return DMat4::from_cols_array(&m.map(f64::from));
+    }
+    let t = node
+        .translation
+        .map_or(DVec3::ZERO, |t| DVec3::from(t.map(f64::from)));
+    let s = node
+        .scale
+        .map_or(DVec3::ONE, |s| DVec3::from(s.map(f64::from)));
+    let r = node.rotation.map_or(DQuat::IDENTITY, |q| {
+        rotation(q.0.map(f64::from), &format!("node {n}"), report)
+    });
+    DMat4::from_scale_rotation_translation(s, r, t)
+}
+
+/// A unit quaternion from [x, y, z, w], renormalised with a warning when needed.
+fn rotation(q: [f64; 4], what: &str, report: &mut Report) -> DQuat {
+    let q = DQuat::from_array(q);
+    let len = q.length();
+    if !(len.is_finite() && len > 0.0) {
+        report.warn(format!(
+            "{what}: rotation {q} is not a rotation; identity used"
+        ));
+        return DQuat::IDENTITY;
+    }
+    if (len - 1.0).abs() > 1e-3 {
+        report.warn(format!(
+            "{what}: rotation quaternion has length {len}; renormalised"
+        ));
+    }
+    q / len
+}
+
+/// EXT_mesh_gpu_instancing matrices of node `n` (None without the extension).
+fn instances(doc: &Doc, n: usize, report: &mut Report) -> Option<Vec<DMat4>> {
+    let attrs = instancing_accessors(doc.root, n);
+    if attrs.is_empty() {
+        return None;
+    }
+    match read_instances(doc, n, &attrs, report) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            report.error(format!("{INSTANCING} on node {n}: {e}"));
+            Some(Vec::new())
+        }
+    }
+}
+
+fn read_instances(
+    doc: &Doc,
+    n: usize,
+    attrs: &[(String, usize)],
+    report: &mut Report,
+) -> Result<Vec<DMat4>, String> {
+    let mut t = None;
+    let mut r = None;
+    let mut s = None;
+    for (name, acc) in attrs {
+        let slot = match name.as_str() {
+            "TRANSLATION" => &mut t,
+            "ROTATION" => &mut r,
+            "SCALE" => &mut s,
+            _ => continue,
+        };
+        let a = doc.accessor(*acc)?;
+        let f = format(a).ok_or_else(|| format!("accessor {acc} has an invalid type"))?;
+        let ok = match name.as_str() {
+            "ROTATION" => {
+                f.ty == Type::Vec4
+                    && (f.ct == C::F32 || f.normalized && matches!(f.ct, C::I8 | C::I16))
+            }
+            _ => f.ty == Type::Vec3 && f.ct == C::F32,
+        };
+        if !ok {
+            return Err(format!(
+                "{name} accessor {acc} is {}, which the extension does not allow",
+                f.describe()
+            ));
+        }
+        *slot = Some((doc.floats(*acc)?.1, f.components()));
+    }
+    let counts: Vec<usize> = [&t, &r, &s]
+        .iter()
+        .filter_map(|x| x.as_ref().map(|(v, c)| v.len() / c))
+        .collect();
+    let Some(&count) = counts.first() else {
+        return Err("has no TRANSLATION, ROTATION or SCALE accessor".into());
+    };
+    if counts.iter().any(|c| *c != count) {
+        return Err(format!("its accessors have different counts {counts:?}"));
+    }
+    let get3 = |x: &Option<(Vec<f32>, usize)>, i: usize, d: DVec3| {
+        x.as_ref().map_or(d, |(v, _)| {
+            DVec3::new(v[3 * i] as f64, v[3 * i + 1] as f64, v[3 * i + 2] as f64)
+        })
+    };
+    let mut out = Vec::with_capacity(count);
+    for i in 0..count {
+        let rot = r.as_ref().map_or(DQuat::IDENTITY, |(v, _)| {
+            let q = [v[4 * i], v[4 * i + 1], v[4 * i + 2], v[4 * i + 3]].map(f64::from);
+            rotation(
+                q,
+                &format!("{INSTANCING} on node {n}, instance {i}"),
+                report,
+            )
+        });
+        out.push(DMat4::from_scale_rotation_translation(
+            get3(&s, i, DVec3::ONE),
+            rot,
+            get3(&t, i, DVec3::ZERO),
+        ));
+    }
+    Ok(out)
+}
+
+/// Camera `c` as placed by `node` (or unplaced, identity).
+fn camera(
+    root: &gltf::json::Root,
+    c: usize,
+    node: Option<usize>,
+    world: DMat4,
+    report: &mut Report,
+) -> Option<SceneCamera> {
+    use gltf::json::camera::Type as T;
+    let cam = &root.cameras[c];
+    let projection = match (&cam.type_, &cam.perspective, &cam.orthographic) {
+        (Checked::Valid(T::Perspective), Some(p), _) => Projection::Perspective {
+            yfov: p.yfov,
+            aspect_ratio: p.aspect_ratio,
+            znear: p.znear,
+            zfar: p.zfar,
+        },
+        (Checked::Valid(T::Orthographic), _, Some(o)) => Projection::Orthographic {
+            xmag: o.xmag,
+            ymag: o.ymag,
+            znear: o.znear,
+            zfar: o.zfar,
+        },
+        _ => {
+            report.warn(format!(
+                "camera {c} has no valid type with matching perspective/orthographic parameters; ignored"
+            ));
+            return None;
+        }
+    };
+    Some(SceneCamera {
+        name: cam.name.clone(),
+        index: c,
+        node,
+        world_from_camera: world.as_mat4(),
+        projection,
+    })
+}
