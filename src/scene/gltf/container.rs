@@ -130,14 +130,28 @@ pub(super) fn parse_json(path: &Path, json: &[u8]) -> Result<gltf::json::Root, E
     let parsed = std::panic::catch_unwind(|| serde_json::from_slice::<gltf::json::Root>(text));
     match parsed {
         Ok(Ok(root)) => Ok(root),
-        Ok(Err(e)) => Err(Error::mesh(
-            path,
-            format!("not a valid glTF JSON document: {e}"),
-        )),
+        Ok(Err(e)) => Err(Error::mesh(path, json_problem(text, e))),
         Err(_) => Err(Error::mesh(
             path,
             "not a valid glTF JSON document (the JSON reader failed)",
         )),
+    }
+}
+
+/// Says what is wrong with JSON that is not a glTF document.
+fn json_problem(text: &[u8], e: serde_json::Error) -> String {
+    let kind = match serde_json::from_slice::<serde_json::Value>(text) {
+        Ok(serde_json::Value::Array(_)) => Some("an array"),
+        Ok(serde_json::Value::String(_)) => Some("a string"),
+        Ok(serde_json::Value::Number(_)) => Some("a number"),
+        Ok(serde_json::Value::Bool(_)) => Some("a boolean"),
+        Ok(serde_json::Value::Null) => Some("null"),
+        _ => None,
+    };
+    match kind {
+        Some(k) => format!("not a glTF document: the top-level JSON value is {k}, not an object"),
+        None if e.is_syntax() || e.is_eof() => format!("not valid JSON: {e}"),
+        None => format!("not a valid glTF document: {e}"),
     }
 }
 

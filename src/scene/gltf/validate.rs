@@ -196,8 +196,11 @@ fn view_problems(root: &Root, v: usize) -> Vec<String> {
     out
 }
 
-/// Vertex accessors that share a buffer view need a byteStride there (otherwise
-/// their elements overlap).
+/// Vertex accessors that share a buffer view without a byteStride must not
+/// overlap (glTF-Validator asks for a byteStride whenever a view is shared;
+/// raypick only refuses views where the elements would really overlap, unless
+/// both accessors read the same bytes the same way). Index accessors must not lie
+/// in a view with a byteStride.
 fn check_shared_views(root: &Root, report: &mut Report) {
     let mut users: Vec<Vec<usize>> = vec![Vec::new(); root.buffer_views.len()];
     for mesh in &root.meshes {
@@ -211,15 +214,60 @@ fn check_shared_views(root: &Root, report: &mut Report) {
                     u.push(a);
                 }
             }
+            check_index_view(root, prim, report);
         }
     }
     for (v, u) in users.iter().enumerate() {
-        if u.len() > 1 && root.buffer_views[v].byte_stride.is_none() {
+        if root.buffer_views[v].byte_stride.is_some() {
+            continue;
+        }
+        if let Some((a, b)) = overlapping(root, u) {
             report.error(format!(
-                "buffer view {v} is shared by vertex accessors {} but has no byteStride, so their elements overlap",
-                u.iter().map(|a| a.to_string()).collect::<Vec<_>>().join(", ")
+                "buffer view {v} is shared by vertex accessors {a} and {b} whose elements overlap, and it has no byteStride"
             ));
         }
+    }
+}
+
+/// Two accessors among `accs` (tightly packed) whose byte ranges overlap.
+fn overlapping(root: &Root, accs: &[usize]) -> Option<(usize, usize)> {
+    let span = |i: usize| {
+        let a = &root.accessors[i];
+        let f = format(a)?;
+        let off = a.byte_offset.map_or(0, |o| o.0);
+        let end = off.saturating_add(a.count.0.saturating_mul(f.element_size() as u64));
+        Some((off, end, f.describe()))
+    };
+    for (k, &a) in accs.iter().enumerate() {
+        for &b in &accs[k + 1..] {
+            let (Some(x), Some(y)) = (span(a), span(b)) else {
+                continue;
+            };
+            let same = x.0 == y.0 && x.2 == y.2;
+            if !same && x.0 < y.1 && y.0 < x.1 {
+                return Some((a, b));
+            }
+        }
+    }
+    None
+}
+
+fn check_index_view(root: &Root, prim: &gltf::json::mesh::Primitive, report: &mut Report) {
+    let Some(i) = prim.indices.map(|i| i.value()) else {
+        return;
+    };
+    let view = root
+        .accessors
+        .get(i)
+        .and_then(|a| a.buffer_view)
+        .map(|v| v.value());
+    if let Some(v) = view
+        && let Some(s) = root.buffer_views.get(v).and_then(|x| x.byte_stride)
+    {
+        report.error(format!(
+            "accessor {i} holds indices but lies in buffer view {v}, which has byteStride {} (index buffer views must not have one)",
+            s.0
+        ));
     }
 }
 
