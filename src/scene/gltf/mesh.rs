@@ -476,9 +476,9 @@ impl Ctx<'_> {
             "vertices"
         };
         let (bad, need) = match prim.mode {
-            Mode::Triangles => (n % 3 != 0, "a multiple of 3"),
+            Mode::Triangles => (!n.is_multiple_of(3), "a multiple of 3"),
             Mode::TriangleStrip | Mode::TriangleFan => (n < 3, "at least 3"),
-            Mode::Lines => (n % 2 != 0, "a multiple of 2"),
+            Mode::Lines => (!n.is_multiple_of(2), "a multiple of 2"),
             Mode::LineLoop | Mode::LineStrip => (n < 2, "at least 2"),
             Mode::Points => (false, ""),
         };

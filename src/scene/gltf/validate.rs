@@ -119,10 +119,9 @@ pub(super) fn accessor_label(roles: &[Vec<String>], i: usize) -> String {
 pub(super) fn structure(doc: &Doc, report: &mut Report) {
     let roles = roles(doc.root);
     let used = used_views(doc.root);
-    for v in 0..doc.root.buffer_views.len() {
-        let problems = view_problems(doc.root, v);
-        for p in problems {
-            if used[v] {
+    for (v, used) in used.iter().enumerate() {
+        for p in view_problems(doc.root, v) {
+            if *used {
                 report.error(p);
             } else {
                 report.warn(format!("{p} (no accessor uses it, so it is ignored)"));
@@ -354,7 +353,7 @@ fn dense_range(
     }
     let size = f.ct.size() as u64;
     let view_off = view.byte_offset.map_or(0, |o| o.0);
-    if off % size != 0 || (view_off + off) % size != 0 {
+    if !off.is_multiple_of(size) || !(view_off + off).is_multiple_of(size) {
         report.warn(format!(
             "accessor {i} starts at byte {} of its buffer, not a multiple of its {size}-byte components; read anyway",
             view_off + off
