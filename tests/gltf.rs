@@ -127,6 +127,7 @@ fn fixture_samples_load_with_the_triangle_counts_of_their_files() {
             1,
         ), // 72/3 + 24/3
         ("gltf/SimpleSkin/glTF/SimpleSkin.gltf", 8, 1), // 24 indices
+        ("gltf/RiggedSimple/glTF/RiggedSimple.gltf", 188, 1), // 564 indices
         ("gltf/MultipleScenes/glTF/MultipleScenes.gltf", 2, 1), // "scene": 1, the square
         (
             "gltf/OrientationTest/glTF-Binary/OrientationTest.glb",
@@ -227,7 +228,8 @@ impl Raw {
             "SCALAR" => 1,
             "VEC2" => 2,
             "VEC3" => 3,
-            _ => 4,
+            "VEC4" => 4,
+            _ => 16, // MAT4 (the only matrix read here)
         };
         let ct = acc["componentType"].as_u64().unwrap();
         let size = match ct {
@@ -439,6 +441,65 @@ fn hits_land_where_the_node_transforms_put_the_mesh() {
         }
         assert!(both > 20, "{file}: only {both} hits");
         assert_eq!(agree, both, "{file}");
+    }
+}
+
+#[test]
+fn skinned_meshes_are_skinned_at_the_rest_pose() {
+    // Reference: linear blend skinning computed here from the file: for each vertex
+    // sum_k w_k * world(joint_k) * inverseBind_k applied to the stored position
+    // (the skinned mesh node's own transform is ignored, per the glTF spec).
+    for file in [
+        "gltf/RiggedSimple/glTF/RiggedSimple.gltf",
+        "gltf/SimpleSkin/glTF/SimpleSkin.gltf",
+    ] {
+        let raw = Raw::open(file);
+        let scene = load(file);
+        let nodes = raw.json["nodes"].as_array().unwrap();
+        let mut parent = vec![None; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            for c in n["children"].as_array().into_iter().flatten() {
+                parent[c.as_u64().unwrap() as usize] = Some(i);
+            }
+        }
+        let world = |mut n: usize| {
+            let mut m = raw.local(n);
+            while let Some(p) = parent[n] {
+                m = raw.local(p) * m;
+                n = p;
+            }
+            m
+        };
+        let skin = &raw.json["skins"][0];
+        let ibm = skin["inverseBindMatrices"].as_u64().unwrap() as usize;
+        let joints: Vec<DMat4> = skin["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+            .map(|(k, j)| {
+                world(j.as_u64().unwrap() as usize) * DMat4::from_cols_slice(&raw.element(ibm, k))
+            })
+            .collect();
+        let prim = &raw.json["meshes"][0]["primitives"][0];
+        let at = |k: &str| prim["attributes"][k].as_u64().unwrap() as usize;
+        let idx = prim["indices"].as_u64().unwrap() as usize;
+        for (t, tri) in scene.triangles.iter().enumerate() {
+            for c in 0..3 {
+                let v = raw.element(idx, 3 * t + c)[0] as usize;
+                let js = raw.element(at("JOINTS_0"), v);
+                let ws = raw.element(at("WEIGHTS_0"), v);
+                let sum: f64 = ws.iter().sum();
+                let m = (0..4).fold(DMat4::ZERO, |m, k| {
+                    m + joints[js[k] as usize] * (ws[k] / sum)
+                });
+                let want = m.transform_point3(DVec3::from_slice(&raw.element(at("POSITION"), v)));
+                assert!(
+                    close(tri[c], want, 1e-5),
+                    "{file} triangle {t}: {tri:?} vs {want}"
+                );
+            }
+        }
     }
 }
 

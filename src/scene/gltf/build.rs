@@ -6,8 +6,12 @@
 //! normals through its inverse transpose; tangents (surface directions) through
 //! the matrix itself, with w negated for mirrored instances so that
 //! `cross(normal, tangent) · w` stays the bitangent. All are renormalised.
-//! Skinned meshes are shown in their bind pose (the vertices as stored) placed by
-//! the node that references them; joints are not applied.
+//! Skinned meshes are shown as a viewer shows them without animation: linear blend
+//! skinning with every joint at its node transform as stored in the file (its
+//! world matrix times its inverse bind matrix, weights renormalised to sum 1); the
+//! transform of the node holding the skinned mesh is ignored, as the glTF spec
+//! says. Where the joints' rest pose is the bind pose this is the mesh as stored,
+//! placed by the skeleton.
 
 use super::Report;
 use super::accessors::Doc;
@@ -52,16 +56,17 @@ pub(super) fn build(
                 skip(&mut scene, placement.mesh, p, prim, &mut warned, report);
                 continue;
             }
-            add_primitive(&mut scene, &mut streams, placement, p, prim, &weights);
+            let xf = match vertex_transforms(placed, placement, p, prim, report) {
+                Ok(xf) => xf,
+                Err(e) => {
+                    report.error(e);
+                    continue;
+                }
+            };
+            add_primitive(&mut scene, &mut streams, placement, p, prim, &weights, &xf);
         }
     }
     scene.attributes = streams.finish(scene.triangles.len());
-    if placed.skinned > 0 {
-        report.warn(format!(
-            "{} skinned mesh instance(s) are shown in their bind pose, placed by their node; joints and animations are not applied",
-            placed.skinned
-        ));
-    }
     scene.cameras = placed.cameras.clone();
     scene
 }
@@ -176,6 +181,90 @@ impl Transform {
     }
 }
 
+/// One transform for the whole primitive, or one per vertex (skinned).
+enum Xf {
+    One(Transform),
+    PerVertex(Vec<Transform>),
+}
+
+impl Xf {
+    fn at(&self, v: usize) -> &Transform {
+        match self {
+            Xf::One(t) => t,
+            Xf::PerVertex(ts) => &ts[v],
+        }
+    }
+
+    fn mirrored(&self) -> bool {
+        match self {
+            Xf::One(t) => t.mirrored,
+            Xf::PerVertex(ts) => ts.first().is_some_and(|t| t.mirrored),
+        }
+    }
+}
+
+/// The placement's matrix, or per-vertex skinning matrices when its node has a
+/// skin and the primitive has JOINTS/WEIGHTS.
+fn vertex_transforms(
+    placed: &Placed,
+    placement: &Placement,
+    p: usize,
+    prim: &Prim,
+    report: &mut Report,
+) -> Result<Xf, String> {
+    let joints = placement
+        .skin
+        .and_then(|s| placed.joint_matrices.get(s))
+        .and_then(|m| m.as_ref());
+    let (Some(joints), false) = (joints, prim.influences.is_empty()) else {
+        if placement.skin.is_some() {
+            report.warn(format!(
+                "mesh {} primitive {p} is skinned by node {} but has no JOINTS_0/WEIGHTS_0; placed by the node instead",
+                placement.mesh, placement.node
+            ));
+        }
+        return Ok(Xf::One(Transform::new(placement.world)));
+    };
+    let mut out = Vec::with_capacity(prim.vertex_count());
+    let mut unweighted = 0;
+    for v in 0..prim.vertex_count() {
+        let mut m = glam::DMat4::ZERO;
+        let mut sum = 0.0;
+        for (js, ws) in &prim.influences {
+            for k in 4 * v..4 * v + 4 {
+                let (j, w) = (js[k] as usize, ws[k] as f64);
+                if w == 0.0 {
+                    continue;
+                }
+                let jm = joints.get(j).ok_or_else(|| {
+                    format!(
+                        "mesh {} primitive {p}: vertex {v} uses joint {j}, but skin {} has {} joints",
+                        placement.mesh,
+                        placement.skin.unwrap_or(0),
+                        joints.len()
+                    )
+                })?;
+                m += *jm * w;
+                sum += w;
+            }
+        }
+        if sum > 0.0 {
+            out.push(Transform::new(m * (1.0 / sum)));
+        } else {
+            unweighted += 1;
+            out.push(Transform::new(placement.world));
+        }
+    }
+    if unweighted > 0 {
+        report.warn(format!(
+            "mesh {} primitive {p}: {unweighted} vertices have no skin weight; placed by node {}",
+            placement.mesh, placement.node
+        ));
+    }
+    Ok(Xf::PerVertex(out))
+}
+
+#[allow(clippy::too_many_arguments)]
 fn add_primitive(
     scene: &mut Scene,
     streams: &mut Streams,
@@ -183,6 +272,7 @@ fn add_primitive(
     p: usize,
     prim: &Prim,
     weights: &[f32],
+    xf: &Xf,
 ) {
     let w = |t: usize| weights.get(t).copied().unwrap_or(0.0);
     let positions = morphed(
@@ -192,15 +282,18 @@ fn add_primitive(
             .enumerate()
             .map(|(t, x)| (w(t), x.positions.clone())),
     );
-    let tf = Transform::new(placement.world);
-    let world: Vec<Vec3> = positions.chunks_exact(3).map(|v| tf.point(v)).collect();
+    let world: Vec<Vec3> = positions
+        .chunks_exact(3)
+        .enumerate()
+        .map(|(i, v)| xf.at(i).point(v))
+        .collect();
     scene.parts.push(Part {
         mesh: placement.mesh as u32,
         primitive: p as u32,
         node: placement.node as u32,
         instance: placement.instance,
         material: prim.material.map_or(NONE, |m| m as u32),
-        mirrored: tf.mirrored,
+        mirrored: xf.mirrored(),
     });
     let part = scene.parts.len() as u32 - 1;
     let tris = prim.triangles();
@@ -212,49 +305,44 @@ fn add_primitive(
         });
     }
     for attr in &prim.attrs {
-        let values = attribute_values(attr, prim, &tf, &w);
+        let values = attribute_values(attr, prim, xf, &w);
         streams.push(attr, &values, &tris);
     }
     streams.pad(scene.triangles.len());
 }
 
 /// An attribute's values after morphing and the transform.
-fn attribute_values(
-    attr: &VertexAttr,
-    prim: &Prim,
-    tf: &Transform,
-    w: &dyn Fn(usize) -> f32,
-) -> Vec<f32> {
+fn attribute_values(attr: &VertexAttr, prim: &Prim, xf: &Xf, w: &dyn Fn(usize) -> f32) -> Vec<f32> {
+    let deltas = |pick: fn(&super::mesh::Target) -> Option<Vec<f32>>| {
+        prim.targets
+            .iter()
+            .enumerate()
+            .map(move |(t, x)| (w(t), pick(x)))
+    };
     match attr.kind {
         AttributeKind::Normal => {
-            let n = morphed(
-                &attr.values,
-                prim.targets
-                    .iter()
-                    .enumerate()
-                    .map(|(t, x)| (w(t), x.normals.clone())),
-            );
+            let n = morphed(&attr.values, deltas(|x| x.normals.clone()));
             n.chunks_exact(3)
-                .flat_map(|v| tf.direction(&tf.normal, v))
+                .enumerate()
+                .flat_map(|(i, v)| {
+                    let tf = xf.at(i);
+                    tf.direction(&tf.normal, v)
+                })
                 .collect()
         }
         AttributeKind::Tangent => {
-            let mut xyz: Vec<f32> = attr
+            let xyz: Vec<f32> = attr
                 .values
                 .chunks_exact(4)
                 .flat_map(|v| [v[0], v[1], v[2]])
                 .collect();
-            xyz = morphed(
-                &xyz,
-                prim.targets
-                    .iter()
-                    .enumerate()
-                    .map(|(t, x)| (w(t), x.tangents.clone())),
-            );
-            let sign = if tf.mirrored { -1.0 } else { 1.0 };
+            let xyz = morphed(&xyz, deltas(|x| x.tangents.clone()));
             xyz.chunks_exact(3)
                 .zip(attr.values.chunks_exact(4))
-                .flat_map(|(v, orig)| {
+                .enumerate()
+                .flat_map(|(i, (v, orig))| {
+                    let tf = xf.at(i);
+                    let sign = if tf.mirrored { -1.0 } else { 1.0 };
                     let [x, y, z] = tf.direction(&tf.linear, v);
                     [x, y, z, orig[3] * sign]
                 })

@@ -14,6 +14,7 @@ use crate::scene::AttributeKind;
 use gltf::json::accessor::{ComponentType as C, Type};
 use gltf::json::mesh::{Mode, Semantic};
 use gltf::json::validation::Checked;
+use std::collections::BTreeMap;
 
 /// One vertex attribute of a primitive, as floats.
 #[derive(Clone, Debug)]
@@ -42,6 +43,9 @@ pub(super) struct Prim {
     pub attrs: Vec<VertexAttr>,
     pub targets: Vec<Target>,
     pub material: Option<usize>,
+    /// Skin influences: per JOINTS_n/WEIGHTS_n set present in both, four joint
+    /// indices and four weights per vertex.
+    pub influences: Vec<(Vec<u32>, Vec<f32>)>,
 }
 
 impl Prim {
@@ -227,6 +231,32 @@ pub(super) fn decode_all(doc: &Doc, report: &mut Report) -> Vec<Vec<Option<Prim>
     out
 }
 
+/// JOINTS_n and WEIGHTS_n sets that come in pairs.
+fn pair_influences(
+    mut joints: BTreeMap<u32, Vec<u32>>,
+    mut weights: BTreeMap<u32, Vec<f32>>,
+    m: usize,
+    p: usize,
+    report: &mut Report,
+) -> Vec<(Vec<u32>, Vec<f32>)> {
+    let sets: Vec<u32> = joints.keys().chain(weights.keys()).copied().collect();
+    let mut out = Vec::new();
+    let mut seen = Vec::new();
+    for n in sets {
+        if seen.contains(&n) {
+            continue;
+        }
+        seen.push(n);
+        match (joints.remove(&n), weights.remove(&n)) {
+            (Some(j), Some(w)) => out.push((j, w)),
+            _ => report.warn(format!(
+                "mesh {m} primitive {p}: JOINTS_{n} and WEIGHTS_{n} must come together; the set is ignored"
+            )),
+        }
+    }
+    out
+}
+
 struct Ctx<'a> {
     doc: &'a Doc<'a>,
     roles: &'a [Vec<String>],
@@ -257,6 +287,8 @@ impl Ctx<'_> {
         let vertices = positions.len() / 3;
         self.warn_non_finite(&positions, pos_acc, report);
         let mut attrs = Vec::new();
+        let mut joints = BTreeMap::new();
+        let mut weights = BTreeMap::new();
         for (sem, acc) in &prim.attributes {
             let Checked::Valid(sem) = sem else {
                 report.warn(format!(
@@ -276,10 +308,21 @@ impl Ctx<'_> {
                     values.len() / f.components()
                 ));
             }
-            if let Some(a) = self.vertex_attr(sem, f, values, acc.value(), report) {
-                attrs.push(a);
+            match sem {
+                Semantic::Joints(n) => {
+                    joints.insert(*n, values.iter().map(|x| *x as u32).collect::<Vec<u32>>());
+                }
+                Semantic::Weights(n) => {
+                    weights.insert(*n, values);
+                }
+                _ => {
+                    if let Some(a) = self.vertex_attr(sem, f, values, acc.value(), report) {
+                        attrs.push(a);
+                    }
+                }
             }
         }
+        let influences = pair_influences(joints, weights, self.m, self.p, report);
         let indices = match prim.indices {
             Some(i) => Some(self.indices(i.value(), vertices)?),
             None => None,
@@ -308,6 +351,7 @@ impl Ctx<'_> {
             attrs,
             targets,
             material,
+            influences,
         };
         self.check_mode(&prim, report);
         Ok(prim)
@@ -505,6 +549,7 @@ mod tests {
             attrs: Vec::new(),
             targets: Vec::new(),
             material: None,
+            influences: Vec::new(),
         }
     }
 

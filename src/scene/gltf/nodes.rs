@@ -23,6 +23,8 @@ pub(super) struct Placement {
     /// EXT_mesh_gpu_instancing instance index, else 0.
     pub instance: u32,
     pub world: DMat4,
+    /// The node's skin (index into [`Placed::joint_matrices`]).
+    pub skin: Option<usize>,
 }
 
 /// What the chosen scene shows.
@@ -30,8 +32,10 @@ pub(super) struct Placement {
 pub(super) struct Placed {
     pub placements: Vec<Placement>,
     pub cameras: Vec<SceneCamera>,
-    /// Number of placements whose node has a skin.
-    pub skinned: usize,
+    /// Per skin of the file, when a placed node uses it: for each joint, the
+    /// joint's world matrix (its node transforms as stored, no animation) times its
+    /// inverse bind matrix.
+    pub joint_matrices: Vec<Option<Vec<DMat4>>>,
 }
 
 const INSTANCING: &str = "EXT_mesh_gpu_instancing";
@@ -79,6 +83,7 @@ pub(super) fn place(
         camera_placed,
         ..
     } = walk;
+    placed.joint_matrices = skins(doc, &placed.placements, report);
     for (c, done) in camera_placed.iter().enumerate() {
         if !done && let Some(cam) = camera(root, c, None, DMat4::IDENTITY, report) {
             placed.cameras.push(cam);
@@ -214,9 +219,16 @@ impl Walk<'_> {
             }
             return;
         };
-        let instances = instances.unwrap_or_else(|| vec![DMat4::IDENTITY]);
-        if node.skin.is_some() {
-            self.placed.skinned += instances.len();
+        let skin = node
+            .skin
+            .map(|s| s.value())
+            .filter(|s| *s < root.skins.len());
+        let mut instances = instances.unwrap_or_else(|| vec![DMat4::IDENTITY]);
+        if skin.is_some() && instances.len() > 1 {
+            report.warn(format!(
+                "node {n} has both a skin and {INSTANCING}; the skinned mesh is placed once"
+            ));
+            instances.truncate(1);
         }
         for (i, m) in instances.iter().enumerate() {
             self.placed.placements.push(Placement {
@@ -224,9 +236,102 @@ impl Walk<'_> {
                 mesh,
                 instance: i as u32,
                 world: world * *m,
+                skin,
             });
         }
     }
+}
+
+/// Joint matrices of every skin a placement uses.
+fn skins(doc: &Doc, placements: &[Placement], report: &mut Report) -> Vec<Option<Vec<DMat4>>> {
+    let root = doc.root;
+    let mut out = vec![None; root.skins.len()];
+    let parents = parent_map(root);
+    for s in placements.iter().filter_map(|p| p.skin) {
+        if out[s].is_some() {
+            continue;
+        }
+        match joint_matrices(doc, s, &parents) {
+            Ok(m) => out[s] = Some(m),
+            Err(e) => {
+                report.error(format!("skin {s}: {e}"));
+                out[s] = Some(Vec::new());
+            }
+        }
+    }
+    out
+}
+
+fn parent_map(root: &gltf::json::Root) -> Vec<Option<usize>> {
+    let mut parents = vec![None; root.nodes.len()];
+    for (n, node) in root.nodes.iter().enumerate() {
+        for c in node.children.iter().flatten() {
+            if let Some(p) = parents.get_mut(c.value())
+                && p.is_none()
+            {
+                *p = Some(n);
+            }
+        }
+    }
+    parents
+}
+
+/// A node's world matrix from its ancestors (at most one step per node, so a
+/// cycle cannot loop forever).
+fn world_of(root: &gltf::json::Root, parents: &[Option<usize>], n: usize) -> DMat4 {
+    let mut quiet = Report::default();
+    let mut m = local(&root.nodes[n], n, &mut quiet);
+    let mut at = n;
+    for _ in 0..root.nodes.len() {
+        let Some(p) = parents[at] else { break };
+        m = local(&root.nodes[p], p, &mut quiet) * m;
+        at = p;
+    }
+    m
+}
+
+fn joint_matrices(doc: &Doc, s: usize, parents: &[Option<usize>]) -> Result<Vec<DMat4>, String> {
+    let root = doc.root;
+    let skin = &root.skins[s];
+    if skin.joints.is_empty() {
+        return Err("has no joints".into());
+    }
+    let ibm = match skin.inverse_bind_matrices {
+        Some(a) => {
+            let acc = doc.accessor(a.value())?;
+            let f = format(acc).ok_or("inverseBindMatrices has an invalid type")?;
+            if f.ty != Type::Mat4 || f.ct != C::F32 {
+                return Err(format!(
+                    "inverseBindMatrices (accessor {}) is {}; it must be MAT4 of FLOAT",
+                    a.value(),
+                    f.describe()
+                ));
+            }
+            let (_, v) = doc.floats(a.value())?;
+            if v.len() / 16 < skin.joints.len() {
+                return Err(format!(
+                    "inverseBindMatrices has {} matrices for {} joints",
+                    v.len() / 16,
+                    skin.joints.len()
+                ));
+            }
+            v.chunks_exact(16)
+                .map(|m| DMat4::from_cols_array(&std::array::from_fn(|k| m[k] as f64)))
+                .collect()
+        }
+        None => vec![DMat4::IDENTITY; skin.joints.len()],
+    };
+    skin.joints
+        .iter()
+        .zip(ibm)
+        .map(|(j, ibm)| {
+            let j = j.value();
+            if j >= root.nodes.len() {
+                return Err(format!("joint node {j} does not exist"));
+            }
+            Ok(world_of(root, parents, j) * ibm)
+        })
+        .collect()
 }
 
 /// References of node `n` that point nowhere.
