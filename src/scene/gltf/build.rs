@@ -183,7 +183,7 @@ impl Transform {
 
 /// One transform for the whole primitive, or one per vertex (skinned).
 enum Xf {
-    One(Transform),
+    One(Box<Transform>),
     PerVertex(Vec<Transform>),
 }
 
@@ -223,7 +223,7 @@ fn vertex_transforms(
                 placement.mesh, placement.node
             ));
         }
-        return Ok(Xf::One(Transform::new(placement.world)));
+        return Ok(Xf::One(Box::new(Transform::new(placement.world))));
     };
     let mut out = Vec::with_capacity(prim.vertex_count());
     let mut unweighted = 0;
