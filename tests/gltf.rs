@@ -573,7 +573,10 @@ fn quantized_duck_hits_where_duck_does() {
         rays.len()
     );
     assert!(same as f64 > 0.97 * both as f64, "{same}/{both}");
-    // normals (i8 normalized) agree with the float ones to quantization error
+    // normals (i8 normalized) agree with the float ones to quantization error, and
+    // texture coordinates (u16, mapped by KHR_texture_transform) too
+    let uv_a = attrs_index(&duck, "texcoord_0");
+    let uv_b = attrs_index(&quant, "texcoord_0");
     let attrs_a = AttributeSet::all(&duck);
     let attrs_b = AttributeSet::all(&quant);
     for (r, (x, y)) in rays.iter().zip(a.iter().zip(&b)) {
@@ -584,8 +587,22 @@ fn quantized_duck_hits_where_duck_does() {
             let nb = evaluate(&quant, y, r.direction, &attrs_b).attributes[0].unwrap();
             let d: f32 = (0..3).map(|k| na[k] * nb[k]).sum();
             assert!(d > 0.99, "normals {na:?} vs {nb:?}");
+            let ta = evaluate(&duck, x, r.direction, &attrs_a).attributes[uv_a].unwrap();
+            let tb = evaluate(&quant, y, r.direction, &attrs_b).attributes[uv_b].unwrap();
+            assert!(
+                (ta[0] - tb[0]).abs() < 2e-3 && (ta[1] - tb[1]).abs() < 2e-3,
+                "uv {ta:?} vs {tb:?}"
+            );
         }
     }
+}
+
+fn attrs_index(scene: &Scene, name: &str) -> usize {
+    AttributeSet::all(scene)
+        .entries
+        .iter()
+        .position(|e| e.0 == name)
+        .unwrap_or_else(|| panic!("no {name}"))
 }
 
 #[test]

@@ -239,6 +239,15 @@ fn sizes_are_checked_before_allocating() {
            "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#,
     );
     assert!(load_err(&p).contains("more zero-filled elements"));
+    // a count whose byte range overflows 64 bits
+    let p = write(
+        dir.path(),
+        "overflow.gltf",
+        r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA","byteLength":12}],
+           "bufferViews":[{"buffer":0,"byteLength":12,"byteStride":252}],
+           "accessors":[{"bufferView":0,"componentType":5126,"type":"VEC3","count":9223372036854775807}]}"#,
+    );
+    assert!(load_err(&p).contains("but buffer view 0 has only 12 bytes"));
     // a buffer claiming 1 TB from a 3-byte file
     std::fs::write(dir.path().join("small.bin"), [1u8, 2, 3]).unwrap();
     let p = write(

@@ -315,6 +315,12 @@ impl Ctx<'_> {
                 Semantic::Weights(n) => {
                     weights.insert(*n, values);
                 }
+                Semantic::TexCoords(n) if self.doc.quantized && f.ct != C::F32 => {
+                    let values = self.dequantize_texcoords(*n, values, prim);
+                    if let Some(a) = self.vertex_attr(sem, f, values, acc.value(), report) {
+                        attrs.push(a);
+                    }
+                }
                 _ => {
                     if let Some(a) = self.vertex_attr(sem, f, values, acc.value(), report) {
                         attrs.push(a);
@@ -364,6 +370,64 @@ impl Ctx<'_> {
         allowed(sem, &f, self.doc.quantized)
             .map_err(|rule| format!("{} is {}; {rule}", self.label(acc), f.describe()))?;
         self.doc.floats(acc)
+    }
+
+    /// Quantized (integer) texture coordinates under KHR_mesh_quantization are
+    /// meant to be mapped by the KHR_texture_transform of the material's textures
+    /// that read this set: that mapping is applied, so `texcoord_n` is in texture
+    /// space. Float texture coordinates are always reported as stored.
+    fn dequantize_texcoords(
+        &self,
+        set: u32,
+        mut values: Vec<f32>,
+        prim: &gltf::json::mesh::Primitive,
+    ) -> Vec<f32> {
+        let material = prim
+            .material
+            .and_then(|m| self.doc.root.materials.get(m.value()));
+        let Some(material) = material else {
+            return values;
+        };
+        let pbr = &material.pbr_metallic_roughness;
+        let infos = [
+            pbr.base_color_texture.as_ref(),
+            pbr.metallic_roughness_texture.as_ref(),
+            material.emissive_texture.as_ref(),
+        ];
+        let transform = infos.into_iter().flatten().find_map(|info| {
+            let ext = info
+                .extensions
+                .as_ref()?
+                .others
+                .get("KHR_texture_transform")?;
+            let tc = ext
+                .get("texCoord")
+                .and_then(|v| v.as_u64())
+                .unwrap_or(info.tex_coord as u64);
+            (tc == set as u64).then_some(ext)
+        });
+        let Some(ext) = transform else {
+            return values;
+        };
+        let pair = |k: &str, d: f32| -> [f32; 2] {
+            let a = ext.get(k).and_then(|v| v.as_array());
+            let at = |i: usize| {
+                a.and_then(|a| a.get(i))
+                    .and_then(|v| v.as_f64())
+                    .map_or(d, |x| x as f32)
+            };
+            [at(0), at(1)]
+        };
+        let [ox, oy] = pair("offset", 0.0);
+        let [sx, sy] = pair("scale", 1.0);
+        let r = ext.get("rotation").and_then(|v| v.as_f64()).unwrap_or(0.0) as f32;
+        let (sin, cos) = r.sin_cos();
+        for uv in values.chunks_exact_mut(2) {
+            let (u, v) = (uv[0] * sx, uv[1] * sy);
+            uv[0] = cos * u - sin * v + ox;
+            uv[1] = sin * u + cos * v + oy;
+        }
+        values
     }
 
     fn warn_non_finite(&self, positions: &[f32], acc: usize, report: &mut Report) {

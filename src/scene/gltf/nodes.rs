@@ -40,6 +40,9 @@ pub(super) struct Placed {
 
 const INSTANCING: &str = "EXT_mesh_gpu_instancing";
 
+/// More mesh instances than this (nodes × EXT_mesh_gpu_instancing) is refused.
+const MAX_INSTANCES: usize = 1 << 22;
+
 /// The (attribute name, accessor) pairs of a node's EXT_mesh_gpu_instancing.
 pub(super) fn instancing_accessors(root: &gltf::json::Root, n: usize) -> Vec<(String, usize)> {
     let ext = root
@@ -229,6 +232,12 @@ impl Walk<'_> {
                 "node {n} has both a skin and {INSTANCING}; the skinned mesh is placed once"
             ));
             instances.truncate(1);
+        }
+        if self.placed.placements.len() + instances.len() > MAX_INSTANCES {
+            report.error(format!(
+                "node {n}: the scene would place more than {MAX_INSTANCES} mesh instances"
+            ));
+            return;
         }
         for (i, m) in instances.iter().enumerate() {
             self.placed.placements.push(Placement {
@@ -484,6 +493,11 @@ fn read_instances(
     let Some(&count) = counts.first() else {
         return Err("has no TRANSLATION, ROTATION or SCALE accessor".into());
     };
+    if count > MAX_INSTANCES {
+        return Err(format!(
+            "has {count} instances, more than raypick places ({MAX_INSTANCES})"
+        ));
+    }
     if counts.iter().any(|c| *c != count) {
         return Err(format!("its accessors have different counts {counts:?}"));
     }

@@ -296,7 +296,11 @@ fn accessor(doc: &Doc, i: usize, report: &mut Report) -> Result<(), String> {
         }
         let (ibytes, _) = doc.view_bytes(sparse.indices.buffer_view.value())?;
         let (vbytes, _) = doc.view_bytes(sparse.values.buffer_view.value())?;
-        let need = sparse.values.byte_offset.0 + n * f.element_size() as u64;
+        let need = sparse
+            .values
+            .byte_offset
+            .0
+            .saturating_add(n.saturating_mul(f.element_size() as u64));
         if need > vbytes.len() as u64 {
             return Err(format!(
                 "has sparse values reading bytes ..{need} but their buffer view has only {} bytes",
@@ -344,7 +348,9 @@ fn dense_range(
         ));
     }
     let off = acc.byte_offset.map_or(0, |o| o.0);
-    let end = off + stride * (acc.count.0 - 1) + elem;
+    let end = off
+        .saturating_add(stride.saturating_mul(acc.count.0 - 1))
+        .saturating_add(elem);
     let len = view.byte_length.0;
     if end > len {
         return Err(format!(
