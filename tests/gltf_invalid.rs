@@ -322,6 +322,108 @@ fn quantized_and_custom_attributes_from_a_handmade_file() {
     assert_eq!(t.value(t.corners[0][2]), &[10.0]);
 }
 
+fn floats(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+#[test]
+fn node_weights_unused_nodes_and_packed_views() {
+    // POSITION and NORMAL packed one after the other in one view without a
+    // byteStride (allowed: they do not overlap); a morph target moving vertex 2 by
+    // +1 in z; mesh.weights [0] overridden by node.weights [1]; node 1 is not in
+    // the scene and refers to a mesh that does not exist (a warning, not an error).
+    let mut bytes = floats(&[0., 0., 0., 1., 0., 0., 0., 1., 0.]);
+    bytes.extend(floats(&[0., 0., 1., 0., 0., 1., 0., 0., 1.]));
+    bytes.extend(floats(&[0., 0., 0., 0., 0., 0., 0., 0., 1.]));
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},
+        "buffers":[{{"uri":"data:application/octet-stream;base64,{}","byteLength":{}}}],
+        "bufferViews":[{{"buffer":0,"byteOffset":0,"byteLength":72}},{{"buffer":0,"byteOffset":72,"byteLength":36}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"type":"VEC3","count":3,"min":[0,0,0],"max":[1,1,0]}},
+                     {{"bufferView":0,"byteOffset":36,"componentType":5126,"type":"VEC3","count":3}},
+                     {{"bufferView":1,"componentType":5126,"type":"VEC3","count":3}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0,"NORMAL":1}},"targets":[{{"POSITION":2}}]}}],"weights":[0.0]}}],
+        "nodes":[{{"mesh":0,"weights":[1.0]}},{{"mesh":9}}],"scenes":[{{"nodes":[0]}}]}}"#,
+        base64(&bytes),
+        bytes.len()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "w.gltf", &json);
+    let s = Scene::load(&p, &LoadOptions::default()).unwrap();
+    assert_eq!(s.triangles[0][2], glam::Vec3::new(0.0, 1.0, 1.0));
+    assert!(
+        s.warnings
+            .iter()
+            .any(|w| w.contains("node 1 refers to mesh 9")),
+        "{:?}",
+        s.warnings
+    );
+    // the same file with node 1 in the scene fails
+    let bad = json.replace(
+        r#""scenes":[{"nodes":[0]}]"#,
+        r#""scenes":[{"nodes":[0,1]}]"#,
+    );
+    let p = write(dir.path(), "w2.gltf", &bad);
+    let e = load_err(&p);
+    assert!(
+        e.contains("node 1 refers to mesh 9, which does not exist"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_file_without_scenes_shows_its_root_nodes() {
+    let bytes = floats(&[0., 0., 0., 1., 0., 0., 0., 1., 0.]);
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},
+        "buffers":[{{"uri":"data:application/octet-stream;base64,{}","byteLength":36}}],
+        "bufferViews":[{{"buffer":0,"byteLength":36}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"type":"VEC3","count":3,"min":[0,0,0],"max":[1,1,0]}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],
+        "nodes":[{{"mesh":0,"children":[2]}},{{"mesh":0,"translation":[5,0,0]}},{{"mesh":0,"translation":[0,5,0]}}]}}"#,
+        base64(&bytes)
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "noscene.gltf", &json);
+    let s = Scene::load(&p, &LoadOptions::default()).unwrap();
+    // roots 0 and 1, and node 2 under node 0
+    assert_eq!(s.triangles.len(), 3);
+    let nodes: Vec<u32> = s.parts.iter().map(|p| p.node).collect();
+    assert_eq!(nodes, vec![0, 2, 1]);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("no scenes")),
+        "{:?}",
+        s.warnings
+    );
+}
+
+#[test]
+fn scene_flag_on_the_command_line() {
+    let f = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/gltf/MultipleScenes/glTF/MultipleScenes.gltf");
+    let out = Command::cargo_bin("raypick")
+        .unwrap()
+        .args(["info", "--json", "--scene", "0"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["triangles"], 1);
+    let out = Command::cargo_bin("raypick")
+        .unwrap()
+        .args(["info", "--scene", "7"])
+        .arg(&f)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("--scene 7") && e.contains("MultipleScenes.gltf"),
+        "{e}"
+    );
+}
+
 fn base64(bytes: &[u8]) -> String {
     const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
     let mut s = String::new();

@@ -124,6 +124,9 @@ fn chunk_name(kind: u32) -> String {
 /// of defence).
 pub(super) fn parse_json(path: &Path, json: &[u8]) -> Result<gltf::json::Root, Error> {
     let text = json.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json);
+    // some writers pad the GLB JSON chunk with NULs instead of spaces
+    let end = text.iter().rposition(|b| *b != 0).map_or(0, |i| i + 1);
+    let text = &text[..end];
     if text.trim_ascii().is_empty() {
         return Err(Error::mesh(path, "the glTF JSON is empty"));
     }

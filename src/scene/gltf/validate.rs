@@ -228,24 +228,33 @@ fn check_shared_views(root: &Root, report: &mut Report) {
     }
 }
 
-/// Two accessors among `accs` (tightly packed) whose byte ranges overlap.
+/// Two accessors among `accs` (tightly packed) whose byte ranges overlap: a sweep
+/// over the ranges sorted by start. Accessors that start at the same byte with the
+/// same format read the same data and do not count.
 fn overlapping(root: &Root, accs: &[usize]) -> Option<(usize, usize)> {
-    let span = |i: usize| {
-        let a = &root.accessors[i];
-        let f = format(a)?;
-        let off = a.byte_offset.map_or(0, |o| o.0);
-        let end = off.saturating_add(a.count.0.saturating_mul(f.element_size() as u64));
-        Some((off, end, f.describe()))
-    };
-    for (k, &a) in accs.iter().enumerate() {
-        for &b in &accs[k + 1..] {
-            let (Some(x), Some(y)) = (span(a), span(b)) else {
-                continue;
-            };
-            let same = x.0 == y.0 && x.2 == y.2;
-            if !same && x.0 < y.1 && y.0 < x.1 {
-                return Some((a, b));
+    let mut spans: Vec<(u64, u64, String, usize)> = accs
+        .iter()
+        .filter_map(|&i| {
+            let a = &root.accessors[i];
+            let f = format(a)?;
+            let off = a.byte_offset.map_or(0, |o| o.0);
+            let end = off.saturating_add(a.count.0.saturating_mul(f.element_size() as u64));
+            Some((off, end, f.describe(), i))
+        })
+        .collect();
+    spans.sort();
+    let mut reach: Option<&(u64, u64, String, usize)> = None;
+    for s in &spans {
+        if let Some(r) = reach {
+            let same = r.0 == s.0 && r.2 == s.2;
+            if s.0 < r.1 && !same {
+                return Some((r.3, s.3));
             }
+            if s.1 > r.1 {
+                reach = Some(s);
+            }
+        } else {
+            reach = Some(s);
         }
     }
     None
