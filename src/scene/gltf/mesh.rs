@@ -45,8 +45,11 @@ pub(super) struct Prim {
     pub material: Option<usize>,
     /// Skin influences: per JOINTS_n/WEIGHTS_n set present in both, four joint
     /// indices and four weights per vertex.
-    pub influences: Vec<(Vec<u32>, Vec<f32>)>,
+    pub influences: Vec<Influence>,
 }
+
+/// One JOINTS_n/WEIGHTS_n pair: four joint indices and four weights per vertex.
+pub(super) type Influence = (Vec<u32>, Vec<f32>);
 
 impl Prim {
     pub fn vertex_count(&self) -> usize {
@@ -238,7 +241,7 @@ fn pair_influences(
     m: usize,
     p: usize,
     report: &mut Report,
-) -> Vec<(Vec<u32>, Vec<f32>)> {
+) -> Vec<Influence> {
     let sets: Vec<u32> = joints.keys().chain(weights.keys()).copied().collect();
     let mut out = Vec::new();
     let mut seen = Vec::new();
@@ -286,6 +289,49 @@ impl Ctx<'_> {
         let positions = self.attribute(&Semantic::Positions, pos_acc)?.1;
         let vertices = positions.len() / 3;
         self.warn_non_finite(&positions, pos_acc, report);
+        let (attrs, influences) = self.vertex_streams(prim, vertices, report)?;
+        let indices = match prim.indices {
+            Some(i) => Some(self.indices(i.value(), vertices)?),
+            None => None,
+        };
+        let targets = self.targets(prim, vertices)?;
+        if let Some(w) = &mesh.weights
+            && w.len() != targets.len()
+            && self.p == 0
+        {
+            report.warn(format!(
+                "mesh {}: weights has {} values for {} morph targets; missing weights are 0",
+                self.m,
+                w.len(),
+                targets.len()
+            ));
+        }
+        let material = prim.material.map(|x| x.value());
+        if let Some(x) = material
+            && x >= self.doc.root.materials.len()
+        {
+            return Err(format!("refers to material {x}, which does not exist"));
+        }
+        let prim = Prim {
+            mode,
+            positions,
+            indices,
+            attrs,
+            targets,
+            material,
+            influences,
+        };
+        self.check_mode(&prim, report);
+        Ok(prim)
+    }
+
+    /// Every attribute but POSITION: surface attributes, and skin influences.
+    fn vertex_streams(
+        &self,
+        prim: &gltf::json::mesh::Primitive,
+        vertices: usize,
+        report: &mut Report,
+    ) -> Result<(Vec<VertexAttr>, Vec<Influence>), String> {
         let mut attrs = Vec::new();
         let mut joints = BTreeMap::new();
         let mut weights = BTreeMap::new();
@@ -329,38 +375,7 @@ impl Ctx<'_> {
             }
         }
         let influences = pair_influences(joints, weights, self.m, self.p, report);
-        let indices = match prim.indices {
-            Some(i) => Some(self.indices(i.value(), vertices)?),
-            None => None,
-        };
-        let targets = self.targets(prim, vertices)?;
-        if let Some(w) = &mesh.weights
-            && w.len() != targets.len()
-        {
-            report.warn(format!(
-                "mesh {}: weights has {} values for {} morph targets; missing weights are 0",
-                self.m,
-                w.len(),
-                targets.len()
-            ));
-        }
-        let material = prim.material.map(|x| x.value());
-        if let Some(x) = material
-            && x >= self.doc.root.materials.len()
-        {
-            return Err(format!("refers to material {x}, which does not exist"));
-        }
-        let prim = Prim {
-            mode,
-            positions,
-            indices,
-            attrs,
-            targets,
-            material,
-            influences,
-        };
-        self.check_mode(&prim, report);
-        Ok(prim)
+        Ok((attrs, influences))
     }
 
     fn attribute(&self, sem: &Semantic, acc: usize) -> Result<(Format, Vec<f32>), String> {

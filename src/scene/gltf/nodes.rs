@@ -469,26 +469,11 @@ fn read_instances(
             "SCALE" => &mut s,
             _ => continue,
         };
-        let a = doc.accessor(*acc)?;
-        let f = format(a).ok_or_else(|| format!("accessor {acc} has an invalid type"))?;
-        let ok = match name.as_str() {
-            "ROTATION" => {
-                f.ty == Type::Vec4
-                    && (f.ct == C::F32 || f.normalized && matches!(f.ct, C::I8 | C::I16))
-            }
-            _ => f.ty == Type::Vec3 && f.ct == C::F32,
-        };
-        if !ok {
-            return Err(format!(
-                "{name} accessor {acc} is {}, which the extension does not allow",
-                f.describe()
-            ));
-        }
-        *slot = Some((doc.floats(*acc)?.1, f.components()));
+        *slot = Some(instance_attribute(doc, name, *acc)?);
     }
-    let counts: Vec<usize> = [&t, &r, &s]
+    let counts: Vec<usize> = [(&t, 3), (&r, 4), (&s, 3)]
         .iter()
-        .filter_map(|x| x.as_ref().map(|(v, c)| v.len() / c))
+        .filter_map(|(x, c)| x.as_ref().map(|v| v.len() / c))
         .collect();
     let Some(&count) = counts.first() else {
         return Err("has no TRANSLATION, ROTATION or SCALE accessor".into());
@@ -501,28 +486,52 @@ fn read_instances(
     if counts.iter().any(|c| *c != count) {
         return Err(format!("its accessors have different counts {counts:?}"));
     }
-    let get3 = |x: &Option<(Vec<f32>, usize)>, i: usize, d: DVec3| {
-        x.as_ref().map_or(d, |(v, _)| {
-            DVec3::new(v[3 * i] as f64, v[3 * i + 1] as f64, v[3 * i + 2] as f64)
+    let get3 = |x: &Option<Vec<f32>>, i: usize, d: DVec3| {
+        x.as_ref().map_or(d, |v| {
+            DVec3::from_array([v[3 * i], v[3 * i + 1], v[3 * i + 2]].map(f64::from))
         })
     };
-    let mut out = Vec::with_capacity(count);
-    for i in 0..count {
-        let rot = r.as_ref().map_or(DQuat::IDENTITY, |(v, _)| {
-            let q = [v[4 * i], v[4 * i + 1], v[4 * i + 2], v[4 * i + 3]].map(f64::from);
-            rotation(
-                q,
-                &format!("{INSTANCING} on node {n}, instance {i}"),
-                report,
+    let mut quiet = Report::default();
+    let out = (0..count)
+        .map(|i| {
+            let rot = r.as_ref().map_or(DQuat::IDENTITY, |v| {
+                let q = [v[4 * i], v[4 * i + 1], v[4 * i + 2], v[4 * i + 3]].map(f64::from);
+                rotation(q, "", &mut quiet)
+            });
+            DMat4::from_scale_rotation_translation(
+                get3(&s, i, DVec3::ONE),
+                rot,
+                get3(&t, i, DVec3::ZERO),
             )
-        });
-        out.push(DMat4::from_scale_rotation_translation(
-            get3(&s, i, DVec3::ONE),
-            rot,
-            get3(&t, i, DVec3::ZERO),
+        })
+        .collect();
+    if !quiet.warnings.is_empty() {
+        report.warn(format!(
+            "{INSTANCING} on node {n}: {} instance rotations were not unit quaternions; renormalised",
+            quiet.warnings.len()
         ));
     }
     Ok(out)
+}
+
+/// One EXT_mesh_gpu_instancing attribute, checked against the formats the
+/// extension allows.
+fn instance_attribute(doc: &Doc, name: &str, acc: usize) -> Result<Vec<f32>, String> {
+    let a = doc.accessor(acc)?;
+    let f = format(a).ok_or_else(|| format!("accessor {acc} has an invalid type"))?;
+    let ok = match name {
+        "ROTATION" => {
+            f.ty == Type::Vec4 && (f.ct == C::F32 || f.normalized && matches!(f.ct, C::I8 | C::I16))
+        }
+        _ => f.ty == Type::Vec3 && f.ct == C::F32,
+    };
+    if !ok {
+        return Err(format!(
+            "{name} accessor {acc} is {}, which the extension does not allow",
+            f.describe()
+        ));
+    }
+    Ok(doc.floats(acc)?.1)
 }
 
 /// Camera `c` as placed by `node` (or unplaced, identity).
