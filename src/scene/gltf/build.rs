@@ -439,3 +439,34 @@ impl Streams {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DMat4;
+
+    #[test]
+    fn normals_use_the_inverse_transpose_and_tangents_the_matrix() {
+        // a shear-free non-uniform scale: the plane x + y = 1 becomes 2x + y = 2,
+        // whose normal is (1, 2, 0)/√5; the in-plane tangent (1, -1, 0) becomes
+        // (2, -1, 0)/√5.
+        let tf = Transform::new(DMat4::from_scale(DVec3::new(2.0, 1.0, 1.0)));
+        let s = 5f32.sqrt();
+        let n = tf.direction(&tf.normal, &[1.0, 1.0, 0.0]);
+        assert!((Vec3::from(n) - Vec3::new(1.0, 2.0, 0.0) / s).length() < 1e-6);
+        let t = tf.direction(&tf.linear, &[1.0, -1.0, 0.0]);
+        assert!((Vec3::from(t) - Vec3::new(2.0, -1.0, 0.0) / s).length() < 1e-6);
+        assert!(!tf.mirrored);
+    }
+
+    #[test]
+    fn mirroring_is_detected_and_singular_matrices_do_not_make_nan() {
+        let tf = Transform::new(DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0)));
+        assert!(tf.mirrored);
+        assert_eq!(tf.direction(&tf.normal, &[1.0, 0.0, 0.0]), [-1.0, 0.0, 0.0]);
+        let flat = Transform::new(DMat4::from_scale(DVec3::new(1.0, 1.0, 0.0)));
+        let n = flat.direction(&flat.normal, &[0.0, 0.0, 1.0]);
+        assert!(n.iter().all(|x| x.is_finite()));
+        assert_eq!(n, [0.0, 0.0, 1.0]);
+    }
+}
