@@ -398,6 +398,37 @@ fn a_file_without_scenes_shows_its_root_nodes() {
 }
 
 #[test]
+fn sparse_index_accessor_without_buffer_view() {
+    // indices: zeros overridden by a sparse accessor (u8 sparse indices 0..5,
+    // u32 values 0 1 2 0 2 3): a unit quad
+    let mut bytes = floats(&[0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.]);
+    bytes.extend([0u8, 1, 2, 3, 4, 5, 0, 0]);
+    for v in [0u32, 1, 2, 0, 2, 3] {
+        bytes.extend(v.to_le_bytes());
+    }
+    let json = format!(
+        r#"{{"asset":{{"version":"2.0"}},
+        "buffers":[{{"uri":"data:application/octet-stream;base64,{}","byteLength":{}}}],
+        "bufferViews":[{{"buffer":0,"byteLength":48}},{{"buffer":0,"byteOffset":48,"byteLength":8}},{{"buffer":0,"byteOffset":56,"byteLength":24}}],
+        "accessors":[{{"bufferView":0,"componentType":5126,"type":"VEC3","count":4,"min":[0,0,0],"max":[1,1,0]}},
+                     {{"componentType":5125,"type":"SCALAR","count":6,
+                       "sparse":{{"count":6,"indices":{{"bufferView":1,"componentType":5121}},"values":{{"bufferView":2}}}}}}],
+        "meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}},"indices":1}}]}}],
+        "nodes":[{{"mesh":0}}],"scenes":[{{"nodes":[0]}}]}}"#,
+        base64(&bytes),
+        bytes.len()
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "sparse.gltf", &json);
+    let s = Scene::load(&p, &LoadOptions::default()).unwrap();
+    assert_eq!(s.triangles.len(), 2);
+    assert_eq!(
+        s.triangles[1],
+        [glam::Vec3::ZERO, glam::Vec3::new(1., 1., 0.), glam::Vec3::Y]
+    );
+}
+
+#[test]
 fn scene_flag_on_the_command_line() {
     let f = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("fixtures/gltf/MultipleScenes/glTF/MultipleScenes.gltf");

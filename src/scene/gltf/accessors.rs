@@ -282,9 +282,20 @@ impl Doc<'_> {
             }
             None => out.resize(count, 0),
         }
-        if acc.sparse.is_some() {
-            let (_, vals) = self.floats(i)?;
-            out = vals.iter().map(|v| *v as u32).collect();
+        if let Some(sparse) = &acc.sparse {
+            let idx = self.sparse_indices(i, acc)?;
+            let (bytes, _) = self.view_bytes(sparse.values.buffer_view.value())?;
+            let base = sparse.values.byte_offset.0 as usize;
+            let size = f.ct.size();
+            for (k, &target) in idx.iter().enumerate() {
+                let o = base + k * size;
+                let b = bytes.get(o..o + size).ok_or_else(|| {
+                    format!("accessor {i}: sparse values run past their buffer view")
+                })?;
+                if let Some(slot) = out.get_mut(target as usize) {
+                    *slot = read_uint(f.ct, b);
+                }
+            }
         }
         Ok(out)
     }
