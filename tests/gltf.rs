@@ -206,15 +206,28 @@ struct Raw {
 impl Raw {
     fn open(rel: &str) -> Raw {
         let path = fixture(rel);
-        let json: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;
+        let (json, bin) = if bytes.starts_with(b"glTF") {
+            let n = u32_at(12);
+            let json = &bytes[20..20 + n];
+            let bin = bytes
+                .get(28 + n..28 + n + u32_at(20 + n).min(bytes.len()))
+                .map(<[u8]>::to_vec);
+            (json.to_vec(), bin)
+        } else {
+            (bytes.clone(), None)
+        };
+        let json: serde_json::Value = serde_json::from_slice(&json).unwrap();
         let bins = json["buffers"]
             .as_array()
             .unwrap()
             .iter()
-            .map(|b| {
-                let uri = b["uri"].as_str().unwrap().replace("%20", " ");
-                std::fs::read(path.parent().unwrap().join(uri)).unwrap()
+            .map(|b| match b["uri"].as_str() {
+                Some(uri) => {
+                    std::fs::read(path.parent().unwrap().join(uri.replace("%20", " "))).unwrap()
+                }
+                None => bin.clone().unwrap(),
             })
             .collect();
         Raw { json, bins }
@@ -341,6 +354,8 @@ fn world_triangles_match_an_independent_reading_of_the_file() {
         "gltf/SimpleMeshes/glTF/SimpleMeshes.gltf",
         "gltf/MeshPrimitiveModes/glTF/MeshPrimitiveModes.gltf",
         "gltf/Cameras/glTF/Cameras.gltf",
+        "gltf/OrientationTest/glTF-Binary/OrientationTest.glb",
+        "gltf/NegativeScaleTest/glTF-Binary/NegativeScaleTest.glb",
         "gltf/Triangle/glTF/Triangle.gltf",
         "gltf/TriangleWithoutIndices/glTF/TriangleWithoutIndices.gltf",
         "gltf/AssetGenerator-Mesh_PrimitiveMode/Mesh_PrimitiveMode/Mesh_PrimitiveMode_04.gltf",
