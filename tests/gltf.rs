@@ -723,9 +723,46 @@ fn morph_targets_apply_default_weights() {
     assert_eq!(s.triangles[0][0], Vec3::ZERO);
     assert_eq!(s.triangles[0][1], Vec3::X);
     assert!((s.triangles[0][2] - Vec3::new(0.5, 1.5, 0.0)).length() < 1e-6);
-    // MorphPrimitivesTest: both primitives of the mesh move with the weights.
-    let m = load("gltf/MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb");
-    assert_eq!(m.parts.len(), 2);
+    // MorphPrimitivesTest: two primitives of one mesh, each with its own targets,
+    // both moved by mesh.weights; checked against an independent computation.
+    let file = "gltf/MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb";
+    let m = load(file);
+    let raw = Raw::open(file);
+    let weights: Vec<f64> = raw.json["meshes"][0]["weights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_f64().unwrap())
+        .collect();
+    assert!(weights.iter().any(|w| *w != 0.0), "{weights:?}");
+    let (node, world) = raw.mesh_nodes()[0];
+    assert_eq!(raw.json["nodes"][node]["mesh"], 0);
+    let mut t = 0;
+    for prim in raw.json["meshes"][0]["primitives"].as_array().unwrap() {
+        let pos = prim["attributes"]["POSITION"].as_u64().unwrap() as usize;
+        let idx = prim["indices"].as_u64().unwrap() as usize;
+        let targets: Vec<usize> = prim["targets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x["POSITION"].as_u64().unwrap() as usize)
+            .collect();
+        let vertex = |v: usize| {
+            let mut p = DVec3::from_slice(&raw.element(pos, v));
+            for (w, a) in weights.iter().zip(&targets) {
+                p += DVec3::from_slice(&raw.element(*a, v)) * *w;
+            }
+            world.transform_point3(p)
+        };
+        for k in 0..raw.count(idx) / 3 {
+            for c in 0..3 {
+                let v = raw.element(idx, 3 * k + c)[0] as usize;
+                assert!(close(m.triangles[t][c], vertex(v), 1e-5), "triangle {t}");
+            }
+            t += 1;
+        }
+    }
+    assert_eq!(t, m.triangles.len());
 }
 
 #[test]
