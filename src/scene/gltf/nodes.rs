@@ -564,6 +564,9 @@ fn camera(
             return None;
         }
     };
+    if let Some(problem) = camera_problem(&projection) {
+        report.warn(format!("camera {c}: {problem}"));
+    }
     Some(SceneCamera {
         name: cam.name.clone(),
         index: c,
@@ -571,4 +574,44 @@ fn camera(
         world_from_camera: world.as_mat4(),
         projection,
     })
+}
+
+/// Parameters the glTF spec forbids (the camera is still listed).
+fn camera_problem(p: &Projection) -> Option<String> {
+    match *p {
+        Projection::Perspective {
+            yfov,
+            aspect_ratio,
+            znear,
+            zfar,
+        } => {
+            if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+                Some(format!("yfov {yfov} is not between 0 and π"))
+            } else if znear <= 0.0 {
+                Some(format!("znear {znear} is not positive"))
+            } else if zfar.is_some_and(|f| f <= znear) {
+                Some(format!("zfar {zfar:?} is not beyond znear {znear}"))
+            } else if aspect_ratio.is_some_and(|a| a <= 0.0) {
+                Some(format!("aspectRatio {aspect_ratio:?} is not positive"))
+            } else {
+                None
+            }
+        }
+        Projection::Orthographic {
+            xmag,
+            ymag,
+            znear,
+            zfar,
+        } => {
+            if xmag == 0.0 || ymag == 0.0 {
+                Some(format!("xmag {xmag} / ymag {ymag} must not be zero"))
+            } else if !(znear >= 0.0 && zfar > znear) {
+                Some(format!(
+                    "znear {znear} / zfar {zfar} must satisfy 0 <= znear < zfar"
+                ))
+            } else {
+                None
+            }
+        }
+    }
 }

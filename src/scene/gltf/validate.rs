@@ -9,6 +9,7 @@
 use super::Report;
 use super::accessors::{Doc, Format, MAX_ZERO_FILLED, format};
 use gltf::json::Root;
+use gltf::json::accessor::ComponentType;
 
 /// Required extensions raypick honours: geometry ones it implements, and ones that
 /// only change materials or textures, which raypick does not use.
@@ -325,6 +326,12 @@ fn accessor(doc: &Doc, i: usize, report: &mut Report) -> Result<(), String> {
         }
     }
     check_bounds(acc, &f, i, report);
+    if acc.normalized && matches!(f.ct, ComponentType::F32 | ComponentType::U32) {
+        report.warn(format!(
+            "accessor {i} is {}, but only 8- and 16-bit integers can be normalized; read as plain values",
+            f.describe()
+        ));
+    }
     Ok(())
 }
 
