@@ -1,8 +1,220 @@
-//! `raypick render` (being written: issue 4).
+//! `raypick render`: one ray per pixel of a camera, traced in parallel, written as
+//! EXR render passes (and an optional PNG preview of one pass).
+//!
+//! The image is traced in bands of whole rows: a band's pixels are traced in
+//! parallel into [`PixelSample`]s (rayon keeps their order), then appended to the
+//! channel buffers, so memory holds the selected channels and one band, and the
+//! output does not depend on the number of threads. Every pixel is exactly one ray
+//! (the ray `raypick rays` prints for it): depth, ids and positions are never
+//! blended. A progress bar goes to stderr only when it is a terminal and `-q` is
+//! not given.
 
+use super::load_scene;
 use crate::Error;
+use crate::bvh::Bvh;
 use crate::cli::{Common, RenderArgs};
+use crate::output::exr::channels::{self, Channel, Layout, PixelSample};
+use crate::output::exr::{self, PassImage};
+use crate::output::png::{Pass, Preview};
+use crate::rays::camera::Camera;
+use crate::scene::Scene;
+use crate::surface::{self, AttributeSet};
+use crate::trace::Tracer;
+use rayon::prelude::*;
+use std::io::{IsTerminal, Write};
 
-pub fn run(_args: &RenderArgs, _common: &Common) -> Result<(), Error> {
-    Err(Error::usage("raypick render is not available yet"))
+/// Pixels traced per band (rounded to whole rows).
+const BAND_PIXELS: u64 = 1 << 16;
+/// Largest amount of channel data a render holds in memory.
+pub const MEMORY_LIMIT: u64 = 8 << 30;
+
+pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
+    let layout = Layout::parse(&args.layout).map_err(Error::usage)?;
+    let compression = exr::compression(&args.compression).map_err(Error::usage)?;
+    let selected = channels::select(args.channels.as_deref()).map_err(Error::usage)?;
+    let pass = Pass::parse(&args.pass).map_err(Error::usage)?;
+    let scene = load_scene(&args.mesh, common)?;
+    let camera = Camera::from_args(&args.camera, Some(&scene))?;
+    check_memory(&camera, &selected, args.half)?;
+    let quality = args
+        .build
+        .resolve(Some(camera.pixels()), scene.triangles.len());
+    let bvh = Bvh::build(&scene, quality);
+    let mut tracer = Tracer::new(&scene, &bvh);
+    tracer.kernel = args.kernel;
+    tracer.cull = args.cull;
+    let wants = Wants::of(&selected, args.preview.as_ref().map(|_| pass));
+    let mut image = PassImage::new(camera.width, camera.height, &selected, args.half);
+    let mut preview = args
+        .preview
+        .as_ref()
+        .map(|_| Preview::new(pass, camera.width, camera.height));
+    let progress = Progress::new(!common.quiet && std::io::stderr().is_terminal());
+    render_bands(&tracer, &camera, &wants, &progress, |samples| {
+        image.push(samples);
+        if let Some(p) = &mut preview {
+            p.push(samples);
+        }
+    });
+    progress.done();
+    image.write(&args.output, layout, compression)?;
+    if let (Some(p), Some(path)) = (preview, &args.preview) {
+        p.write(path)?;
+    }
+    Ok(())
+}
+
+/// Refuses renders whose channels would not fit in [`MEMORY_LIMIT`].
+fn check_memory(camera: &Camera, selected: &[Channel], half: bool) -> Result<(), Error> {
+    let bytes = camera.pixels() * exr::bytes_per_pixel(selected, half);
+    if bytes > MEMORY_LIMIT {
+        return Err(Error::usage(format!(
+            "--size: {}x{} with {} channels needs {:.1} GiB of memory (the limit is {} GiB): \
+             choose fewer --channels, --half or a smaller --size",
+            camera.width,
+            camera.height,
+            selected.len(),
+            bytes as f64 / (1u64 << 30) as f64,
+            MEMORY_LIMIT >> 30
+        )));
+    }
+    Ok(())
+}
+
+/// Which surface attributes the selected channels and the preview need.
+pub struct Needs {
+    pub attributes: AttributeSet,
+    /// Position of `normal` / `texcoord_0` in `attributes`.
+    pub normal: Option<usize>,
+    pub uv: Option<usize>,
+}
+
+impl Needs {
+    /// Resolves the needs against the scene (`uv` is dropped when the scene has no
+    /// texcoord_0: the channel stays 0).
+    pub fn resolve(spec: &Wants, scene: &Scene) -> Needs {
+        let mut names = Vec::new();
+        if spec.normal {
+            names.push("normal");
+        }
+        if spec.uv && scene.attribute("texcoord_0").is_some() {
+            names.push("texcoord_0");
+        }
+        let attributes = AttributeSet::named(scene, &names).expect("checked names exist");
+        let find = |n: &str| attributes.entries.iter().position(|e| e.0 == n);
+        Needs {
+            normal: find("normal"),
+            uv: find("texcoord_0"),
+            attributes,
+        }
+    }
+}
+
+/// Whether the shading normal and texcoords are wanted, before seeing the scene.
+pub struct Wants {
+    pub normal: bool,
+    pub uv: bool,
+}
+
+impl Wants {
+    pub fn of(selected: &[Channel], pass: Option<Pass>) -> Wants {
+        use Channel::*;
+        Wants {
+            normal: selected.iter().any(|c| matches!(c, NX | NY | NZ))
+                || pass == Some(Pass::Normal),
+            uv: selected.iter().any(|c| matches!(c, UvU | UvV)) || pass == Some(Pass::Uv),
+        }
+    }
+}
+
+/// Traces every pixel, band by band, handing each band's samples to `sink` in
+/// row-major order.
+pub fn render_bands(
+    tracer: &Tracer,
+    camera: &Camera,
+    wants: &Wants,
+    progress: &Progress,
+    mut sink: impl FnMut(&[PixelSample]),
+) {
+    let needs = Needs::resolve(wants, tracer.scene);
+    let width = camera.width as u64;
+    let rows_per_band = (BAND_PIXELS / width).max(1);
+    let mut row = 0u64;
+    while row < camera.height as u64 {
+        let end = (row + rows_per_band).min(camera.height as u64);
+        let samples: Vec<PixelSample> = ((row * width) as usize..(end * width) as usize)
+            .into_par_iter()
+            .with_min_len(256)
+            .map(|i| {
+                let (x, y) = camera.pixel_of(i as u64);
+                sample(tracer, camera, &needs, x, y)
+            })
+            .collect();
+        sink(&samples);
+        row = end;
+        progress.update(row, camera.height as u64);
+    }
+}
+
+/// What the ray of pixel (x, y) finds.
+pub fn sample(tracer: &Tracer, camera: &Camera, needs: &Needs, x: u32, y: u32) -> PixelSample {
+    let ray = camera.ray(x, y);
+    let Some(hit) = tracer.closest(&ray) else {
+        return PixelSample::MISS;
+    };
+    let s = surface::evaluate(tracer.scene, &hit, ray.direction, &needs.attributes);
+    let attr = |i: Option<usize>| i.and_then(|i| s.attributes[i]);
+    let normal = attr(needs.normal).map_or([0.0; 3], |n| [n[0], n[1], n[2]]);
+    let uv = attr(needs.uv).map_or([0.0; 2], |t| [t[0], t[1]]);
+    PixelSample {
+        hit: true,
+        z: camera.depth(&ray, s.t),
+        range: s.t,
+        position: s.position.to_array(),
+        normal,
+        geometric_normal: s.geometric_normal.to_array(),
+        uv,
+        bary: [s.u, s.v],
+        triangle: s.triangle,
+        mesh: s.mesh,
+        instance: s.instance,
+        facing: if s.front_facing { 1.0 } else { -1.0 },
+    }
+}
+
+/// A one-line progress bar on stderr, or nothing.
+pub struct Progress {
+    enabled: bool,
+}
+
+impl Progress {
+    pub fn new(enabled: bool) -> Progress {
+        Progress { enabled }
+    }
+
+    fn update(&self, done: u64, total: u64) {
+        if !self.enabled {
+            return;
+        }
+        let width = 30;
+        let filled = (done * width / total.max(1)) as usize;
+        let bar = format!(
+            "{}{}",
+            "#".repeat(filled),
+            "-".repeat(width as usize - filled)
+        );
+        let pct = done * 100 / total.max(1);
+        let mut err = std::io::stderr().lock();
+        let _ = write!(
+            err,
+            "\rraypick render [{bar}] {pct:>3}% ({done}/{total} rows)"
+        );
+        let _ = err.flush();
+    }
+
+    fn done(&self) {
+        if self.enabled {
+            let _ = writeln!(std::io::stderr());
+        }
+    }
 }

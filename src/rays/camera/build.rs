@@ -3,8 +3,9 @@
 //!
 //! - No position given (no `eye`, no pose, no glTF camera): the camera looks at the
 //!   centre of the scene's bounds (or at `target`) from a 3/4 view, 35° to the
-//!   right of the front (+z for the default +y up) and 25° above it, far enough
-//!   for the bounding sphere to fit the narrower field of view with a 5% margin.
+//!   right of the front (+z for the default +y up) and 25° above it, just far
+//!   enough for the eight corners of the bounds to be in view with a 5% margin
+//!   (orthographic: for the whole box to be in front of the eye plane).
 //!   Without a scene the bounds are the cube [-1, 1]³.
 //! - `eye` without `target` looks at the centre of the bounds.
 //! - `up` defaults to +y; when the view is vertical and `up` was not given, -z is
@@ -69,6 +70,11 @@ const CONFLICTS: [(&str, &str); 24] = [
     ("ortho", "equirect"),
     ("equirect", "fov"),
 ];
+
+/// `x > min`, false for NaN.
+fn above(x: f64, min: f64) -> bool {
+    x > min
+}
 
 /// Builds the camera `spec` describes.
 pub fn build(spec: &Spec, scene: Option<&Scene>) -> Result<Camera, Error> {
@@ -164,7 +170,7 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
         });
     }
     if let Some(half) = spec.ortho {
-        if !(half > 0.0) {
+        if !above(half, 0.0) {
             return Err(spec.error(
                 "ortho",
                 format_args!("the half height must be positive, got {half}"),
@@ -214,7 +220,7 @@ fn matrix_pose(spec: &Spec, field: &str, m: &[f64; 16], inverse: bool) -> Result
     let translation = matrix.w_axis.truncate();
     let (axes, origin) = if inverse {
         let det = rotation.determinant();
-        if !(det.abs() > 1e-12) || !det.is_finite() {
+        if !above(det.abs(), 1e-12) || !det.is_finite() {
             return Err(spec.error(field, "is singular (its rotation part is not invertible)"));
         }
         let r = rotation.inverse();
@@ -230,7 +236,7 @@ fn matrix_pose(spec: &Spec, field: &str, m: &[f64; 16], inverse: bool) -> Result
 fn pose_from_axes(axes: DMat3, origin: DVec3, opengl: bool) -> Result<Pose, String> {
     let (x, y, z) = (axes.x_axis, axes.y_axis, axes.z_axis);
     let (lx, ly, lz) = (x.length(), y.length(), z.length());
-    let tiny = |l: f64| !(l > 1e-12) || !l.is_finite();
+    let tiny = |l: f64| !above(l, 1e-12) || !l.is_finite();
     if tiny(lx) || tiny(ly) || tiny(lz) || !origin.is_finite() {
         return Err("is singular (an axis has zero length)".to_string());
     }
@@ -275,7 +281,7 @@ fn look_at_pose(
     size: [u32; 2],
 ) -> Result<Pose, Error> {
     let up = spec.up.unwrap_or(DVec3::Y);
-    if !(up.length() > 1e-12) {
+    if !above(up.length(), 1e-12) {
         return Err(spec.error("up", "is the zero vector"));
     }
     let b = bounds(scene);
@@ -291,12 +297,7 @@ fn look_at_pose(
     let (eye, target) = match (spec.eye, spec.target) {
         (Some(e), Some(t)) => (e, t),
         (Some(e), None) => (e, centre),
-        (None, t) => {
-            let target = t.unwrap_or(centre);
-            let eye = target
-                + auto_direction(up.normalize()) * auto_distance(&b, target, projection, size);
-            (eye, target)
-        }
+        (None, t) => return auto_pose(spec, &b, t.unwrap_or(centre), up, projection, size),
     };
     oriented(spec, eye, target - eye, up)
 }
@@ -305,7 +306,7 @@ fn look_at_pose(
 /// vertical-view fallback).
 fn oriented(spec: &Spec, eye: DVec3, forward: DVec3, up: DVec3) -> Result<Pose, Error> {
     let len = forward.length();
-    if !(len > 1e-12 * eye.length().max(1.0)) {
+    if !above(len, 1e-12 * eye.length().max(1.0)) {
         return Err(spec.error(
             "target",
             format_args!(
@@ -354,28 +355,61 @@ fn auto_direction(up: DVec3) -> DVec3 {
     (front * az.cos() + side * az.sin()) * el.cos() + up * el.sin()
 }
 
-/// How far the eye stands from `target` for the bounds to fit the view.
-fn auto_distance(b: &Bounds, target: DVec3, projection: &Projection, [w, h]: [u32; 2]) -> f64 {
-    let corners = [b.min, b.max];
-    let mut radius: f64 = 0.0;
-    for x in corners {
-        for y in corners {
-            for z in corners {
-                let p = DVec3::new(x.x as f64, y.y as f64, z.z as f64);
-                radius = radius.max((p - target).length());
-            }
-        }
+/// The auto-framed pose: looking at `target` from [`auto_direction`], as close as
+/// the bounds' corners allow (all inside the view, with a margin).
+fn auto_pose(
+    spec: &Spec,
+    b: &Bounds,
+    target: DVec3,
+    up: DVec3,
+    projection: &Projection,
+    size: [u32; 2],
+) -> Result<Pose, Error> {
+    let dir = auto_direction(up.normalize());
+    let pose = oriented(spec, target + dir, -dir, up)?;
+    let distance = auto_distance(&pose, b, target, projection, size);
+    Ok(Pose {
+        origin: target + dir * distance,
+        ..pose
+    })
+}
+
+/// How far from `target`, along the pose's backward axis, the eye must stand for
+/// every corner of the bounds to be in view.
+fn auto_distance(
+    pose: &Pose,
+    b: &Bounds,
+    target: DVec3,
+    projection: &Projection,
+    [w, h]: [u32; 2],
+) -> f64 {
+    let (lo, hi) = (b.min.as_dvec3(), b.max.as_dvec3());
+    let corners = (0..8).map(|i| {
+        let pick = |bit: i32, l: f64, h: f64| if i & bit == 0 { l } else { h };
+        DVec3::new(
+            pick(1, lo.x, hi.x),
+            pick(2, lo.y, hi.y),
+            pick(4, lo.z, hi.z),
+        ) - target
+    });
+    let extent = (hi - lo).length().max(1e-6);
+    // Depth of a corner at distance d: d + p·forward.
+    let (tan_x, tan_y) = match *projection {
+        Projection::Pinhole { fx, fy, .. } => ((w as f64 / 2.0) / fx, (h as f64 / 2.0) / fy),
+        _ => (f64::INFINITY, f64::INFINITY),
+    };
+    let mut distance: f64 = 0.0;
+    for p in corners {
+        let behind = -p.dot(pose.forward);
+        let need_x = p.dot(pose.right).abs() / tan_x;
+        let need_y = p.dot(pose.down).abs() / tan_y;
+        distance = distance.max(behind + need_x.max(need_y) * AUTO_MARGIN);
+        distance = distance.max(behind + extent * 0.05);
     }
-    if !(radius > 0.0) || !radius.is_finite() {
-        radius = 1.0;
-    }
-    match *projection {
-        Projection::Pinhole { fx, fy, .. } => {
-            let half_v = ((h as f64 / 2.0) / fy).atan();
-            let half_h = ((w as f64 / 2.0) / fx).atan();
-            radius / half_v.min(half_h).sin() * AUTO_MARGIN
-        }
-        _ => radius * 2.0,
+    if distance.is_finite() && distance > 0.0 {
+        distance
+    } else {
+        extent
     }
 }
 
