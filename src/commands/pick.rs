@@ -1,8 +1,197 @@
-//! `raypick pick` (being written: issue 4).
+//! `raypick pick`: what lies under pixels of a camera view.
+//!
+//! Pixels come from `--pixel X,Y` (repeatable; column X, row Y, from the top-left)
+//! or, without it, from stdin, one `X,Y` per line (blank and `#` lines skipped).
+//! Each pixel becomes the very ray `render` traces for it, and goes through `cast`'s
+//! pipeline, so records are `cast`'s hit records (same query, field and output
+//! options) with `"pixel":[x,y]` (CSV `pixel_x,pixel_y`) and `ray` = the pixel's
+//! position in the request. A pixel outside the image is an error that names it;
+//! from stdin it stops the run after the records before it, like a bad ray line.
 
+use super::cast::{CastOptions, output_format, pipeline, ray_defaults, schema_for};
+use super::{Output, StageTimes, load_scene};
 use crate::Error;
-use crate::cli::{Common, PickArgs};
+use crate::bvh::Bvh;
+use crate::cli::{Common, OnError, PickArgs};
+use crate::rays::camera::Camera;
+use crate::rays::{InputRay, LineReader, Ray, RayDefaults, RaySource};
+use crate::trace::Tracer;
+use std::io::BufReader;
+use std::time::Instant;
 
-pub fn run(_args: &PickArgs, _common: &Common) -> Result<(), Error> {
-    Err(Error::usage("raypick pick is not available yet"))
+pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
+    let started = Instant::now();
+    let q = &args.query;
+    let defaults = ray_defaults(q)?;
+    let mut times = StageTimes::default();
+    let t = Instant::now();
+    let scene = load_scene(&args.mesh, common)?;
+    times.load = t.elapsed().as_secs_f64();
+    let camera = Camera::from_args(&args.camera, Some(&scene))?;
+    let pixels = flag_pixels(&args.pixel, &camera)?;
+    let mut source = PixelSource::new(camera, defaults, pixels);
+    let t = Instant::now();
+    let quality = q.build.resolve(None, scene.triangles.len());
+    let bvh = Bvh::build(&scene, quality);
+    times.build = t.elapsed().as_secs_f64();
+    let mut out = Output::open(q.output.as_deref())?;
+    let mut schema = schema_for(q, &scene)?;
+    let opts = CastOptions {
+        query: q.query,
+        misses: q.misses,
+        on_error: OnError::Fail,
+        format: output_format(q),
+    };
+    let mut tracer = Tracer::new(&scene, &bvh);
+    tracer.kernel = q.kernel;
+    tracer.cull = q.cull;
+    let counts = pipeline(
+        &tracer,
+        &mut source,
+        &mut schema,
+        &opts,
+        &mut out,
+        &mut times,
+        common.quiet,
+    )?;
+    out.finish()?;
+    times.total = started.elapsed().as_secs_f64();
+    if q.stats {
+        eprintln!("{}", times.json(&counts));
+    }
+    Ok(())
+}
+
+/// `--pixel` values, checked against the image; None when there are none (stdin).
+fn flag_pixels(flags: &[String], camera: &Camera) -> Result<Option<Vec<[u32; 2]>>, Error> {
+    if flags.is_empty() {
+        return Ok(None);
+    }
+    flags
+        .iter()
+        .map(|f| parse_pixel(f, camera).map_err(|m| Error::usage(format!("--pixel {f}: {m}"))))
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
+}
+
+/// `X,Y` (or `X Y`) → a pixel inside the image.
+pub fn parse_pixel(text: &str, camera: &Camera) -> Result<[u32; 2], String> {
+    let parts: Vec<&str> = text
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|p| !p.is_empty())
+        .collect();
+    let bad = || format!("expected a pixel X,Y (column, row), got {text:?}");
+    if parts.len() != 2 {
+        return Err(bad());
+    }
+    let x: i64 = parts[0].parse().map_err(|_| bad())?;
+    let y: i64 = parts[1].parse().map_err(|_| bad())?;
+    let (w, h) = (camera.width as i64, camera.height as i64);
+    if !(0..w).contains(&x) || !(0..h).contains(&y) {
+        return Err(format!(
+            "pixel {x},{y} is outside the {w}x{h} image (columns 0..{}, rows 0..{})",
+            w - 1,
+            h - 1
+        ));
+    }
+    Ok([x as u32, y as u32])
+}
+
+/// Where the pixels come from.
+enum Pixels {
+    Listed { pixels: Vec<[u32; 2]>, next: usize },
+    Stdin { reader: LineReader, buf: Vec<u8> },
+}
+
+/// Pixel rays as a [`RaySource`] for the cast pipeline.
+pub struct PixelSource {
+    camera: Camera,
+    defaults: RayDefaults,
+    pixels: Pixels,
+    index: u64,
+}
+
+impl PixelSource {
+    /// Rays for `pixels`, or for the pixels read from stdin when None.
+    pub fn new(camera: Camera, defaults: RayDefaults, pixels: Option<Vec<[u32; 2]>>) -> Self {
+        let pixels = match pixels {
+            Some(pixels) => Pixels::Listed { pixels, next: 0 },
+            None => Pixels::Stdin {
+                reader: LineReader::new(
+                    BufReader::with_capacity(1 << 16, Box::new(std::io::stdin())),
+                    "<stdin>",
+                ),
+                buf: Vec::new(),
+            },
+        };
+        PixelSource {
+            camera,
+            defaults,
+            pixels,
+            index: 0,
+        }
+    }
+
+    /// The input ray for one requested pixel (`line` is 1-based).
+    fn input(&mut self, line: u64, pixel: Result<[u32; 2], String>) -> InputRay {
+        let index = self.index;
+        self.index += 1;
+        let ray = pixel
+            .as_ref()
+            .map(|&[x, y]| self.ray(x, y))
+            .map_err(Clone::clone);
+        InputRay {
+            index,
+            line,
+            id: None,
+            pixel: pixel.ok(),
+            ray,
+        }
+    }
+
+    /// The camera's ray for (x, y) with the run's `--tmin/--tmax`.
+    fn ray(&self, x: u32, y: u32) -> Ray {
+        Ray {
+            tmin: self.defaults.tmin,
+            tmax: self.defaults.tmax,
+            ..self.camera.ray(x, y)
+        }
+    }
+}
+
+impl RaySource for PixelSource {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+        let start = out.len();
+        while out.len() - start < max {
+            let (line, pixel) = match &mut self.pixels {
+                Pixels::Listed { pixels, next } => {
+                    let Some(p) = pixels.get(*next).copied() else {
+                        break;
+                    };
+                    *next += 1;
+                    (*next as u64, Ok(p))
+                }
+                Pixels::Stdin { reader, buf } => {
+                    let Some(line) = reader.next_line(buf)? else {
+                        break;
+                    };
+                    let text = String::from_utf8_lossy(buf.trim_ascii()).into_owned();
+                    if text.is_empty() || text.starts_with('#') {
+                        continue;
+                    }
+                    (line, parse_pixel(&text, &self.camera))
+                }
+            };
+            let input = self.input(line, pixel);
+            out.push(input);
+        }
+        Ok(out.len() > start)
+    }
+
+    fn name(&self) -> &str {
+        match &self.pixels {
+            Pixels::Listed { .. } => "--pixel",
+            Pixels::Stdin { reader, .. } => reader.name(),
+        }
+    }
 }

@@ -1,8 +1,93 @@
-//! `raypick rays` (being written: issue 4).
+//! `raypick rays`: the rays a camera casts, in a form `cast` reads back exactly.
+//!
+//! CSV (`ox,oy,oz,dx,dy,dz`), JSON Lines (`{"origin":[..],"direction":[..]}`) or a
+//! JSON array of those, one ray per pixel, row 0 first, left to right, so the n-th
+//! ray is pixel (n mod W, n div W) and `cast` numbers it `ray: n`. Numbers are the
+//! shortest text that reads back as the same f32, and the traced ray of `render` is
+//! what `cast` makes of that text, so `raypick rays | raypick cast` gives `render`'s
+//! distances bit for bit. Rays are made and formatted a chunk at a time (memory
+//! stays bounded for any image size); a closed pipe ends quietly.
 
+use super::{Output, load_scene};
 use crate::Error;
 use crate::cli::{Common, RaysArgs};
+use crate::output::push_f32;
+use crate::rays::RayFormat;
+use crate::rays::camera::Camera;
+use rayon::prelude::*;
 
-pub fn run(_args: &RaysArgs, _common: &Common) -> Result<(), Error> {
-    Err(Error::usage("raypick rays is not available yet"))
+/// Rays formatted per chunk.
+const CHUNK: u64 = 1 << 16;
+
+pub fn run(args: &RaysArgs, common: &Common) -> Result<(), Error> {
+    let scene = args
+        .mesh
+        .as_deref()
+        .map(|m| load_scene(m, common))
+        .transpose()?;
+    let camera = Camera::from_args(&args.camera, scene.as_ref())?;
+    let mut out = Output::open(args.output.as_deref())?;
+    write_rays(&camera, args.format, &mut out)?;
+    out.finish()
+}
+
+/// Streams every ray of `camera` to `out` in `format`.
+pub fn write_rays(camera: &Camera, format: RayFormat, out: &mut Output) -> Result<(), Error> {
+    match format {
+        RayFormat::Csv => out.write(b"ox,oy,oz,dx,dy,dz\n")?,
+        RayFormat::Json => out.write(b"[\n")?,
+        RayFormat::Jsonl => {}
+    }
+    let total = camera.pixels();
+    let mut start = 0;
+    while start < total {
+        let end = (start + CHUNK).min(total);
+        let bytes: Vec<u8> = (start as usize..end as usize)
+            .into_par_iter()
+            .with_min_len(1024)
+            .fold(Vec::new, |mut buf, i| {
+                format_ray(camera, i as u64, total, format, &mut buf);
+                buf
+            })
+            .reduce(Vec::new, |mut a, b| {
+                a.extend_from_slice(&b);
+                a
+            });
+        out.write(&bytes)?;
+        start = end;
+    }
+    if format == RayFormat::Json {
+        out.write(b"]\n")?;
+    }
+    Ok(())
+}
+
+/// Appends ray `i` (of `total`) in `format`.
+fn format_ray(camera: &Camera, i: u64, total: u64, format: RayFormat, buf: &mut Vec<u8>) {
+    let (x, y) = camera.pixel_of(i);
+    let (o, d) = camera.printed(x, y);
+    let json = format != RayFormat::Csv;
+    let push3 = |buf: &mut Vec<u8>, v: glam::Vec3, sep: &[u8]| {
+        for (k, c) in v.to_array().into_iter().enumerate() {
+            if k > 0 {
+                buf.extend_from_slice(sep);
+            }
+            push_f32(buf, c, json);
+        }
+    };
+    if json {
+        buf.extend_from_slice(b"{\"origin\":[");
+        push3(buf, o, b",");
+        buf.extend_from_slice(b"],\"direction\":[");
+        push3(buf, d, b",");
+        buf.extend_from_slice(b"]}");
+        if format == RayFormat::Json && i + 1 < total {
+            buf.push(b',');
+        }
+    } else {
+        push3(buf, o, b",");
+        buf.push(b',');
+        push3(buf, d, b",");
+    }
+    buf.push(b'\n');
 }

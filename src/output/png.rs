@@ -192,9 +192,10 @@ const STOPS: [[f32; 3]; 10] = [
     [253.0, 231.0, 37.0],
 ];
 
-/// t in [0, 1] → colour, linear between the stops.
+/// t in [0, 1] → colour, linear between the stops (NaN → the dark end).
 pub fn colour_map(t: f32) -> [u8; 3] {
-    let x = t.clamp(0.0, 1.0) * (STOPS.len() - 1) as f32;
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    let x = t * (STOPS.len() - 1) as f32;
     let i = (x.floor() as usize).min(STOPS.len() - 2);
     let f = x - i as f32;
     let (a, b) = (STOPS[i], STOPS[i + 1]);
