@@ -156,8 +156,8 @@ pub struct CameraArgs {
     /// Up vector (look-at).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub up: Option<String>,
-    /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG")]
+    /// Vertical field of view in degrees (default 45).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: Option<f32>,
     /// Image size.
     #[arg(long, value_name = "WxH")]
@@ -175,7 +175,7 @@ pub struct CameraArgs {
     #[arg(long)]
     pub opengl: bool,
     /// Orthographic camera with this half height (world units).
-    #[arg(long, value_name = "HALF_HEIGHT")]
+    #[arg(long, value_name = "HALF_HEIGHT", allow_hyphen_values = true)]
     pub ortho: Option<f32>,
     /// Equirectangular panorama around the eye.
     #[arg(long)]
@@ -231,7 +231,7 @@ pub struct PickArgs {
     #[command(flatten)]
     pub camera: CameraArgs,
     /// Pixel column,row (repeatable). Without it, pixels are read from stdin, one X,Y per line.
-    #[arg(long, value_name = "X,Y")]
+    #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
     pub pixel: Vec<String>,
     #[command(flatten)]
     pub query: QueryArgs,

@@ -1,6 +1,6 @@
 //! Helpers shared by the render, camera and pick tests: a small OBJ scene written to
 //! a temporary directory, running the binary, and reading EXRs back.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::new_without_default)]
 
 use assert_cmd::Command;
 use exr::prelude::FlatSamples;
