@@ -218,3 +218,110 @@ impl Progress {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The glTF sample "Cameras" rebuilt by hand: a unit square [0,1]² rotated -45°
+    //! about x by its node, and a perspective (aspectRatio 1, yfov 0.7) and an
+    //! orthographic (xmag = ymag = 1) camera, both translated to (0.5, 0.5, 3).
+    use super::*;
+    use crate::bvh::BuildQuality;
+    use crate::rays::camera::Spec;
+    use crate::scene::{NONE, Part, Projection as P, SceneCamera, TriangleSource};
+    use glam::{Mat4, Quat, Vec3};
+
+    fn cameras_sample() -> Scene {
+        let node = Mat4::from_quat(Quat::from_xyzw(-0.383, 0.0, 0.0, 0.92375).normalize());
+        let v = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ]
+        .map(|p| node.transform_point3(Vec3::from_array(p)));
+        let place = Mat4::from_translation(Vec3::new(0.5, 0.5, 3.0));
+        let camera = |index, projection| SceneCamera {
+            name: None,
+            index,
+            node: Some(index + 1),
+            world_from_camera: place,
+            projection,
+        };
+        Scene {
+            triangles: vec![[v[0], v[1], v[2]], [v[0], v[2], v[3]]],
+            sources: vec![
+                TriangleSource { part: 0, face: 0 },
+                TriangleSource { part: 0, face: 1 },
+            ],
+            parts: vec![Part {
+                mesh: 0,
+                primitive: 0,
+                node: 0,
+                instance: 0,
+                material: NONE,
+                mirrored: false,
+            }],
+            valid: vec![true, true],
+            cameras: vec![
+                camera(
+                    0,
+                    P::Perspective {
+                        yfov: 0.7,
+                        aspect_ratio: Some(1.0),
+                        znear: 0.01,
+                        zfar: Some(100.0),
+                    },
+                ),
+                camera(
+                    1,
+                    P::Orthographic {
+                        xmag: 1.0,
+                        ymag: 1.0,
+                        znear: 0.01,
+                        zfar: 100.0,
+                    },
+                ),
+            ],
+            ..Scene::default()
+        }
+    }
+
+    fn sample_at(scene: &Scene, camera: &str, x: u32, y: u32) -> (Camera, PixelSample) {
+        let mut spec = Spec::default();
+        spec.gltf_camera = Some(camera.into());
+        spec.pixel_center = Some(false);
+        let cam = Camera::from_spec(&spec, Some(scene)).unwrap();
+        let bvh = Bvh::build(scene, BuildQuality::Fastest);
+        let tracer = Tracer::new(scene, &bvh);
+        let wants = Wants {
+            normal: true,
+            uv: true,
+        };
+        let s = sample(&tracer, &cam, &Needs::resolve(&wants, scene), x, y);
+        (cam, s)
+    }
+
+    #[test]
+    fn gltf_cameras_sample_views() {
+        let scene = cameras_sample();
+        // The optical axis (0.5, 0.5, 3) → -z meets the tilted square at z = -0.5.
+        for camera in ["0", "1"] {
+            let (cam, s) = sample_at(&scene, camera, 256, 256);
+            assert_eq!((cam.width, cam.height), (512, 512));
+            assert!(s.hit, "camera {camera}");
+            assert!((s.range - 3.5).abs() < 2e-3, "{}", s.range);
+            assert!((s.z - s.range).abs() < 1e-6);
+            assert!((s.position[1] - 0.5).abs() < 1e-5 && (s.position[2] + 0.5).abs() < 2e-3);
+            assert_eq!(s.facing, 1.0);
+        }
+        // Orthographic: the top-left corner is (-0.5, 1.5), off the square.
+        let (_, s) = sample_at(&scene, "1", 0, 0);
+        assert_eq!(s, PixelSample::MISS);
+        // Perspective: the top edge is tan(0.35) above the axis at unit depth, so
+        // the top-centre ray passes over the square (whose top edge is at y 0.71).
+        let (_, s) = sample_at(&scene, "0", 256, 0);
+        assert!(!s.hit);
+        let (_, s) = sample_at(&scene, "0", 256, 300);
+        assert!(s.hit && s.z < s.range);
+    }
+}
