@@ -466,3 +466,69 @@ fn exr_to_stdout() {
     std::fs::write(&p, bytes).unwrap();
     assert_eq!(Exr::read(&p).f("Z", 16, 16), 9.0);
 }
+
+/// The glTF sample "Cameras" (fixtures/gltf/Cameras): a unit square tilted 45°
+/// about x, seen by a perspective (yfov 0.7, aspectRatio 1) and an orthographic
+/// (xmag = ymag = 1) camera at (0.5, 0.5, 3). Runs where the fixture and the glTF
+/// loader are present.
+#[test]
+fn gltf_cameras_sample_from_the_command_line() {
+    let sample = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/gltf/Cameras/glTF/Cameras.gltf");
+    let loads = raypick()
+        .args(["info", s(&sample)])
+        .output()
+        .unwrap()
+        .status
+        .success();
+    if !sample.exists() || !loads {
+        eprintln!(
+            "skipped: {} missing or glTF loading unavailable",
+            sample.display()
+        );
+        return;
+    }
+    let fx = Fixture::new();
+    let out = fx.path("c.exr");
+    for camera in ["0", "1"] {
+        ok(&[
+            "render",
+            s(&sample),
+            "--gltf-camera",
+            camera,
+            "-o",
+            s(&out),
+            "-q",
+            "--pixel-center",
+            "0",
+        ]);
+        let e = Exr::read(&out);
+        assert_eq!((e.width, e.height), (512, 512));
+        // The optical axis meets the square at (0.5, 0.5, -0.5).
+        assert!((e.f("range", 256, 256) - 3.5).abs() < 2e-3, "{camera}");
+        assert_eq!(e.f("Z", 256, 256), e.f("range", 256, 256));
+    }
+    // Orthographic: x in [0, 1] covers columns 128..384 of the 2-unit-wide view.
+    ok(&[
+        "render",
+        s(&sample),
+        "--gltf-camera",
+        "1",
+        "-o",
+        s(&out),
+        "-q",
+        "--channels",
+        "A",
+    ]);
+    let e = Exr::read(&out);
+    let row: Vec<f32> = [127, 128, 383, 384]
+        .iter()
+        .map(|&x| e.f("A", x, 300))
+        .collect();
+    assert_eq!(row, [0.0, 1.0, 1.0, 0.0]);
+    let err = fails(&["render", s(&sample), "--gltf-camera", "5", "-o", s(&out)]);
+    assert!(
+        err.contains("--gltf-camera: no camera \"5\" (the scene has: 0 (unnamed), 1 (unnamed))"),
+        "{err}"
+    );
+}
