@@ -147,22 +147,22 @@ pub struct CastArgs {
 /// Camera options (DESIGN.md, "Cameras").
 #[derive(Args, Debug, Clone, Default)]
 pub struct CameraArgs {
-    /// Camera position (look-at).
+    /// Camera position (look-at; default: auto-framed 3/4 view of the scene).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub eye: Option<String>,
-    /// Point looked at (look-at).
+    /// Point looked at (look-at; default: the centre of the scene's bounds).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub target: Option<String>,
-    /// Up vector (look-at).
+    /// Up vector (look-at; default 0,1,0).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub up: Option<String>,
     /// Vertical field of view in degrees (default 45).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub fov: Option<f32>,
-    /// Image size.
+    /// Image size (default 512x512; 1024x512 for --equirect).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
-    /// Pinhole intrinsics in pixels.
+    /// Pinhole intrinsics in pixels (image corner at 0,0; needs a pose and --size).
     #[arg(long, value_name = "FX,FY,CX,CY")]
     pub intrinsics: Option<String>,
     /// Camera pose, 16 numbers row-major (OpenCV frame unless --opengl).
@@ -177,7 +177,7 @@ pub struct CameraArgs {
     /// Orthographic camera with this half height (world units).
     #[arg(long, value_name = "HALF_HEIGHT", allow_hyphen_values = true)]
     pub ortho: Option<f32>,
-    /// Equirectangular panorama around the eye.
+    /// Equirectangular panorama around the eye (centre column looks forward, top row up).
     #[arg(long)]
     pub equirect: bool,
     /// A camera of the glTF file, by name or index.
@@ -199,7 +199,8 @@ pub struct RenderArgs {
     /// Output EXR file.
     #[arg(short, long, value_name = "OUT.exr")]
     pub output: PathBuf,
-    /// Channels to write (comma list; default: all).
+    /// Channels to write: names (Z, range, P.X, N.Y, uv.U, triangle, A ...), groups
+    /// (P, N, Ng, uv, bary) or all (the default); comma-separated or repeated.
     #[arg(long, value_delimiter = ',', value_name = "LIST")]
     pub channels: Option<Vec<String>>,
     /// Store float channels as half floats.
@@ -214,7 +215,7 @@ pub struct RenderArgs {
     /// Also write an 8-bit PNG of one pass.
     #[arg(long, value_name = "PNG")]
     pub preview: Option<PathBuf>,
-    /// Pass for the preview: depth, normal, uv, triangle, mesh, facing.
+    /// Pass for the preview: depth, normal, uv, triangle, mesh, instance, facing.
     #[arg(long, default_value = "depth")]
     pub pass: String,
     #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]

@@ -36,6 +36,10 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     let scene = load_scene(&args.mesh, common)?;
     let camera = Camera::from_args(&args.camera, Some(&scene))?;
     check_memory(&camera, &selected, args.half)?;
+    check_writable(&args.output)?;
+    if let Some(p) = &args.preview {
+        check_writable(p)?;
+    }
     let quality = args
         .build
         .resolve(Some(camera.pixels()), scene.triangles.len());
@@ -79,6 +83,16 @@ fn check_memory(camera: &Camera, selected: &[Channel], half: bool) -> Result<(),
         )));
     }
     Ok(())
+}
+
+/// Fails before the render, not after it, when an output cannot be created.
+fn check_writable(path: &std::path::Path) -> Result<(), Error> {
+    if path == std::path::Path::new("-") {
+        return Ok(());
+    }
+    std::fs::File::create(path)
+        .map(drop)
+        .map_err(|e| Error::io(path, e))
 }
 
 /// Which surface attributes the selected channels and the preview need.
