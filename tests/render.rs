@@ -163,6 +163,11 @@ fn blender_layout_names() {
         "ViewLayer.UV.V",
     ];
     assert_eq!(e.names(), want);
+    assert!(
+        e.attributes
+            .other
+            .contains_key(&exr::prelude::Text::from("BlenderMultiChannel"))
+    );
     assert_eq!(e.f("ViewLayer.Depth.Z", 16, 16), 9.0);
     assert_eq!(e.u("ViewLayer.IndexTriangle.X", 16, 16), 1);
 }

@@ -113,6 +113,7 @@ pub struct Exr {
     pub height: usize,
     pub channels: BTreeMap<String, FlatSamples>,
     pub layers: usize,
+    pub attributes: exr::prelude::LayerAttributes,
 }
 
 impl Exr {
@@ -130,6 +131,7 @@ impl Exr {
             height: layer.size.1,
             channels,
             layers: image.layer_data.len(),
+            attributes: layer.attributes.clone(),
         }
     }
 

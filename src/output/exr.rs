@@ -13,8 +13,8 @@ pub mod channels;
 use crate::Error;
 use channels::{Channel, Layout, PixelSample, Value};
 use exr::prelude::{
-    AnyChannel, AnyChannels, Blocks, Compression, Encoding, FlatSamples, Image, Layer,
-    LayerAttributes, LineOrder, SmallVec, Text, WritableImage, f16,
+    AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image,
+    Layer, LayerAttributes, LineOrder, SmallVec, Text, WritableImage, f16,
 };
 use std::path::Path;
 
@@ -154,10 +154,17 @@ impl PassImage {
             blocks: Blocks::ScanLines,
             line_order: LineOrder::Increasing,
         };
-        let attributes = LayerAttributes {
+        let mut attributes = LayerAttributes {
             software_name: Some(Text::from("raypick")),
             ..LayerAttributes::default()
         };
+        if layout == Layout::Blender {
+            // The header attribute Blender itself writes into multilayer files.
+            attributes.other.insert(
+                Text::from("BlenderMultiChannel"),
+                AttributeValue::Text(Text::from("Blender V2.55.1 and newer")),
+            );
+        }
         let layer = Layer::new(
             (self.width, self.height),
             attributes,
