@@ -312,53 +312,75 @@ fn z_is_range_times_the_cosine_to_the_axis() {
     assert!(hits > 300, "{hits}");
 }
 
+/// Checks that `rays ARGS | cast` gives `render ARGS`'s range and triangle for
+/// every pixel of a 64x48 image, bit for bit; returns the number of hits.
+fn rays_equal_render(fx: &Fixture, cam: &[&str], format: &str) -> usize {
+    let mesh = fx.scene();
+    let cam = [cam, &["--size", "64x48"]].concat();
+    let e = render(fx, "r.exr", &cam);
+    let rays = ok(&[&["rays", s(&mesh), "--format", format][..], &cam].concat());
+    let out = raypick()
+        .args(["cast", s(&mesh), "--fields", "ray,t,triangle"])
+        .write_stdin(rays)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let records = jsonl(&out.stdout);
+    assert_eq!(records.len(), 64 * 48);
+    let mut hits = 0;
+    for r in &records {
+        let i = r["ray"].as_u64().unwrap() as usize;
+        let (x, y) = (i % 64, i / 64);
+        match r["t"].as_f64() {
+            Some(t) => {
+                hits += 1;
+                let range = e.f("range", x, y);
+                assert_eq!((t as f32).to_bits(), range.to_bits(), "{cam:?} {x},{y}");
+                let triangle = r["triangle"].as_u64().unwrap() as u32;
+                assert_eq!(triangle, e.u("triangle", x, y), "{cam:?} {x},{y}");
+            }
+            None => assert_eq!(e.f("range", x, y), f32::INFINITY, "{cam:?} {x},{y}"),
+        }
+    }
+    hits
+}
+
 #[test]
 fn rays_piped_to_cast_equal_render_bit_for_bit() {
     let fx = Fixture::new();
-    let mesh = fx.scene();
-    let cam = [
+    let look = [
         "--eye",
         "2.5,1.7,4.1",
         "--target",
         "0.1,-0.3,0",
         "--fov",
         "47",
-        "--size",
-        "64x48",
     ];
-    for format in ["csv", "jsonl"] {
-        let e = render(&fx, "r.exr", &cam);
-        let rays = ok(&[&["rays", "--format", format][..], &cam].concat());
-        let out = raypick()
-            .args(["cast", s(&mesh), "--fields", "ray,t,triangle"])
-            .write_stdin(rays)
-            .output()
-            .unwrap();
-        assert!(out.status.success());
-        let records = jsonl(&out.stdout);
-        assert_eq!(records.len(), 64 * 48);
-        let mut hits = 0;
-        for r in &records {
-            let i = r["ray"].as_u64().unwrap() as usize;
-            let (x, y) = (i % 64, i / 64);
-            match r["t"].as_f64() {
-                Some(t) => {
-                    hits += 1;
-                    assert_eq!(
-                        (t as f32).to_bits(),
-                        e.f("range", x, y).to_bits(),
-                        "{x},{y}"
-                    );
-                    assert_eq!(
-                        r["triangle"].as_u64().unwrap() as u32,
-                        e.u("triangle", x, y)
-                    );
-                }
-                None => assert_eq!(e.f("range", x, y), f32::INFINITY, "{x},{y}"),
-            }
-        }
-        assert!(hits > 500, "{hits}");
+    for format in ["csv", "jsonl", "json"] {
+        assert!(rays_equal_render(&fx, &look, format) > 500, "{format}");
     }
+    let models: [&[&str]; 5] = [
+        &[],
+        &["--ortho", "2.2", "--up", "0,0.2,1"],
+        &["--equirect", "--eye", "0.3,0.2,2.7"],
+        &[
+            "--intrinsics",
+            "50,55,30.5,20",
+            "--camera-to-world",
+            "0.8,0,-0.6,3, 0,-1,0,0.5, -0.6,0,-0.8,4, 0,0,0,1",
+        ],
+        &["--pixel-center", "0", "--fov", "33.3"],
+    ];
+    for cam in models {
+        assert!(rays_equal_render(&fx, cam, "csv") > 100, "{cam:?}");
+    }
+}
+
+#[test]
+fn rays_do_not_depend_on_threads() {
+    let a = ok(&["rays", "--size", "300x300", "--threads", "1"]);
+    let b = ok(&["rays", "--size", "300x300", "--threads", "2"]);
+    assert_eq!(a, b);
 }
 
 #[test]
