@@ -26,6 +26,9 @@ pub fn run(args: &RaysArgs, common: &Common) -> Result<(), Error> {
         .map(|m| load_scene(m, common))
         .transpose()?;
     let camera = Camera::from_args(&args.camera, scene.as_ref())?;
+    if common.verbose {
+        eprintln!("raypick: camera: {}", camera.as_flags());
+    }
     let mut out = Output::open(args.output.as_deref())?;
     write_rays(&camera, args.format, &mut out)?;
     out.finish()

@@ -35,6 +35,9 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     let pass = Pass::parse(&args.pass).map_err(Error::usage)?;
     let scene = load_scene(&args.mesh, common)?;
     let camera = Camera::from_args(&args.camera, Some(&scene))?;
+    if common.verbose {
+        eprintln!("raypick: camera: {}", camera.as_flags());
+    }
     check_memory(&camera, &selected, args.half)?;
     check_writable(&args.output)?;
     if let Some(p) = &args.preview {

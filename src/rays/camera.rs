@@ -135,6 +135,43 @@ impl Camera {
         }
     }
 
+    /// Flags that re-create this camera (`-v` prints them, so an auto-framed or
+    /// glTF view can be adjusted by hand).
+    pub fn as_flags(&self) -> String {
+        let p = &self.pose;
+        let rows = [
+            [p.right.x, p.down.x, p.forward.x, p.origin.x],
+            [p.right.y, p.down.y, p.forward.y, p.origin.y],
+            [p.right.z, p.down.z, p.forward.z, p.origin.z],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        // Rounding residue (1e-17 for an exact 0) would only make the text unreadable.
+        let tidy = |x: &f64| if x.abs() < 1e-15 { 0.0 } else { *x };
+        let matrix: Vec<String> = rows
+            .iter()
+            .flatten()
+            .map(|x| format!("{}", tidy(x)))
+            .collect();
+        let projection = match self.projection {
+            Projection::Pinhole { fx, fy, cx, cy } => format!("--intrinsics {fx},{fy},{cx},{cy}"),
+            Projection::Orthographic { sy, .. } => {
+                format!("--ortho {}", sy * self.height as f64 / 2.0)
+            }
+            Projection::Equirect => "--equirect".to_string(),
+        };
+        let centre = if self.offset == 0.0 {
+            " --pixel-center 0"
+        } else {
+            ""
+        };
+        format!(
+            "--camera-to-world {} {projection} --size {}x{}{centre}",
+            matrix.join(","),
+            self.width,
+            self.height
+        )
+    }
+
     /// The ray through image point (u, v), validated by [`make_ray`].
     fn ray_at(&self, u: f64, v: f64) -> Ray {
         let (o, d) = self.camera_frame(u, v);

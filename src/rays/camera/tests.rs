@@ -548,3 +548,46 @@ fn printed_rays_read_back_as_the_traced_rays() {
         assert_eq!(again, c.ray(x, y));
     }
 }
+
+#[test]
+fn as_flags_recreates_the_camera() {
+    for c in [
+        cam(|_| {}),
+        cam(|s| {
+            s.ortho = Some(1.5);
+            s.size = Some([20, 10]);
+        }),
+        cam(|s| {
+            s.equirect = true;
+            s.pixel_center = Some(false);
+        }),
+    ] {
+        let flags = c.as_flags();
+        let mut words = flags.split(' ');
+        let mut args = crate::cli::CameraArgs::default();
+        while let Some(flag) = words.next() {
+            if flag == "--equirect" {
+                args.equirect = true;
+                continue;
+            }
+            let v = words.next().map(String::from);
+            match flag {
+                "--camera-to-world" => args.camera_to_world = v,
+                "--intrinsics" => args.intrinsics = v,
+                "--ortho" => args.ortho = v.map(|v| v.parse().unwrap()),
+                "--size" => args.size = v,
+                "--pixel-center" => args.pixel_center = v.map(|v| v.parse().unwrap()),
+                other => panic!("{other}"),
+            }
+        }
+        let again = Camera::from_args(&args, None).unwrap();
+        assert_eq!(
+            (again.width, again.height, again.offset),
+            (c.width, c.height, c.offset)
+        );
+        for (a, b) in c.rays().zip(again.rays()).step_by(97) {
+            close(a.direction, b.direction.as_dvec3());
+            close(a.origin, b.origin.as_dvec3());
+        }
+    }
+}
