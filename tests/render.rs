@@ -559,3 +559,33 @@ fn gltf_cameras_sample_from_the_command_line() {
         "{err}"
     );
 }
+
+#[test]
+fn uv_is_zero_and_n_is_ng_without_texcoords_and_normals() {
+    let fx = Fixture::new();
+    let plain: String = box_only()
+        .lines()
+        .filter(|l| !l.starts_with("vt") && !l.starts_with("vn"))
+        .map(|l| {
+            if let Some(rest) = l.strip_prefix("f ") {
+                let idx: Vec<&str> = rest
+                    .split(' ')
+                    .map(|c| c.split('/').next().unwrap())
+                    .collect();
+                format!("f {}\n", idx.join(" "))
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let mesh = fx.file("plain.obj", &plain);
+    let out = fx.path("plain.exr");
+    ok(&[&["render", s(&mesh), "-o", s(&out), "-q"][..], &FRONT[..]].concat());
+    let e = Exr::read(&out);
+    assert_eq!(e.f("A", 16, 16), 1.0);
+    assert_eq!((e.f("uv.U", 16, 16), e.f("uv.V", 16, 16)), (0.0, 0.0));
+    assert_eq!(
+        [e.f("N.X", 16, 16), e.f("N.Y", 16, 16), e.f("N.Z", 16, 16)],
+        [0.0, 0.0, 1.0]
+    );
+}

@@ -38,7 +38,12 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     if common.verbose {
         eprintln!("raypick: camera: {}", camera.as_flags());
     }
-    check_memory(&camera, &selected, args.half)?;
+    let preview_bytes = match (&args.preview, pass) {
+        (None, _) => 0,
+        (Some(_), Pass::Depth) => 7,
+        (Some(_), _) => 3,
+    };
+    check_memory(&camera, &selected, args.half, preview_bytes)?;
     check_writable(&args.output)?;
     if let Some(p) = &args.preview {
         check_writable(p)?;
@@ -71,9 +76,15 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     Ok(())
 }
 
-/// Refuses renders whose channels would not fit in [`MEMORY_LIMIT`].
-fn check_memory(camera: &Camera, selected: &[Channel], half: bool) -> Result<(), Error> {
-    let bytes = camera.pixels() * exr::bytes_per_pixel(selected, half);
+/// Refuses renders whose channels (and preview, `preview` bytes a pixel) would not
+/// fit in [`MEMORY_LIMIT`].
+fn check_memory(
+    camera: &Camera,
+    selected: &[Channel],
+    half: bool,
+    preview: u64,
+) -> Result<(), Error> {
+    let bytes = camera.pixels() * (exr::bytes_per_pixel(selected, half) + preview);
     if bytes > MEMORY_LIMIT {
         return Err(Error::usage(format!(
             "--size: {}x{} with {} channels needs {:.1} GiB of memory (the limit is {} GiB): \
