@@ -591,3 +591,56 @@ fn as_flags_recreates_the_camera() {
         }
     }
 }
+
+/// Seeded random specs, sensible and absurd: every camera that builds gives
+/// finite rays with unit directions, and nothing panics.
+#[test]
+fn random_specs_never_panic_or_make_nan_rays() {
+    let mut rng = crate::random::SplitMix64::new(7);
+    let mut pick = |choices: &[f64]| choices[(rng.next_u64() % choices.len() as u64) as usize];
+    let values = [0.0, -1.0, 1.0, 1e-30, 1e30, 0.5, 3.0, 179.9, 180.0, 1e-7];
+    let mut built = 0;
+    for _ in 0..3000 {
+        let mut v3 = || DVec3::new(pick(&values), pick(&values), pick(&values));
+        let (eye, target, up) = (v3(), v3(), v3());
+        let mut s = Spec::default();
+        let flip = |k: f64| k > 0.5;
+        if flip(pick(&[0.0, 1.0])) {
+            s.eye = Some(eye);
+        }
+        if flip(pick(&[0.0, 1.0])) {
+            s.target = Some(target);
+        }
+        if flip(pick(&[0.0, 1.0])) {
+            s.up = Some(up);
+        }
+        match pick(&[0.0, 1.0, 2.0, 3.0]) as u8 {
+            1 => s.fov = Some(pick(&values)),
+            2 => s.ortho = Some(pick(&values)),
+            3 => s.equirect = true,
+            _ => {}
+        }
+        if flip(pick(&[0.0, 1.0])) {
+            let mut m = [0.0; 16];
+            for x in m.iter_mut() {
+                *x = pick(&values);
+            }
+            m[15] = 1.0;
+            (m[12], m[13], m[14]) = (0.0, 0.0, 0.0);
+            s = Spec::default();
+            s.camera_to_world = Some(m);
+        }
+        s.size = Some([pick(&[1.0, 2.0, 7.0]) as u32, pick(&[1.0, 3.0]) as u32]);
+        s.pixel_center = Some(flip(pick(&[0.0, 1.0])));
+        let Ok(c) = Camera::from_spec(&s, None) else {
+            continue;
+        };
+        built += 1;
+        for r in c.rays() {
+            assert!(r.origin.is_finite() && r.direction.is_finite(), "{s:?}");
+            assert!((r.direction.length() - 1.0).abs() < 1e-5, "{s:?}");
+            assert!(c.depth(&r, 1.0).is_finite());
+        }
+    }
+    assert!(built > 300, "{built}");
+}
