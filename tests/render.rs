@@ -40,6 +40,11 @@ fn channels_names_types_and_size() {
     let fx = Fixture::new();
     let e = render(&fx, "a.exr", &FRONT);
     assert_eq!((e.width, e.height, e.layers), (33, 33, 1));
+    let camera = &e.attributes.other[&exr::prelude::Text::from("raypickCamera")];
+    let exr::prelude::AttributeValue::Text(camera) = camera else {
+        panic!("{camera:?}")
+    };
+    assert!(camera.to_string().ends_with("--size 33x33"), "{camera}");
     assert_eq!(e.names(), ALL);
     for (name, data) in &e.channels {
         let is_id = ["triangle", "mesh", "instance"].contains(&name.as_str());

@@ -7,7 +7,8 @@
 //! output does not depend on the number of threads. Every pixel is exactly one ray
 //! (the ray `raypick rays` prints for it): depth, ids and positions are never
 //! blended. A progress bar goes to stderr only when it is a terminal and `-q` is
-//! not given.
+//! not given. The header's `raypickCamera` string holds flags that re-create the
+//! camera (`--camera-to-world ... --intrinsics ... --size WxH`).
 
 use super::load_scene;
 use crate::Error;
@@ -57,6 +58,7 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     tracer.cull = args.cull;
     let wants = Wants::of(&selected, args.preview.as_ref().map(|_| pass));
     let mut image = PassImage::new(camera.width, camera.height, &selected, args.half);
+    image.set_text("raypickCamera", &camera.as_flags());
     let mut preview = args
         .preview
         .as_ref()

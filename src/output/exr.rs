@@ -85,6 +85,8 @@ pub struct PassImage {
     width: usize,
     height: usize,
     channels: Vec<(Channel, Samples)>,
+    /// Extra string attributes of the header.
+    texts: Vec<(String, String)>,
 }
 
 impl PassImage {
@@ -105,7 +107,13 @@ impl PassImage {
             width: width as usize,
             height: height as usize,
             channels,
+            texts: Vec::new(),
         }
+    }
+
+    /// Adds a string attribute to the header (e.g. `raypickCamera`).
+    pub fn set_text(&mut self, name: &str, value: &str) {
+        self.texts.push((name.to_string(), value.to_string()));
     }
 
     /// Appends the next pixels, in row-major order.
@@ -158,6 +166,12 @@ impl PassImage {
             software_name: Some(Text::from("raypick")),
             ..LayerAttributes::default()
         };
+        for (name, value) in &self.texts {
+            attributes.other.insert(
+                Text::from(name.as_str()),
+                AttributeValue::Text(Text::from(value.as_str())),
+            );
+        }
         if layout == Layout::Blender {
             // The header attribute Blender itself writes into multilayer files.
             attributes.other.insert(
