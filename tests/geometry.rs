@@ -137,7 +137,9 @@ fn min_angle(tri: &[Vec3; 3]) -> f64 {
     (0..3)
         .map(|k| {
             let (e1, e2) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-            (e1.dot(e2) / (e1.length() * e2.length())).clamp(-1.0, 1.0).acos()
+            (e1.dot(e2) / (e1.length() * e2.length()))
+                .clamp(-1.0, 1.0)
+                .acos()
         })
         .fold(f64::INFINITY, f64::min)
 }
@@ -455,7 +457,12 @@ fn regression_tiny_scenes_and_near_hits_are_not_clamped() {
         let h = tracer
             .closest(&ray_to(Vec3::ZERO, *t))
             .expect("tiny sphere hit from inside");
-        assert!((h.t - t.length()).abs() < 1e-10, "{} vs {}", h.t, t.length());
+        assert!(
+            (h.t - t.length()).abs() < 1e-10,
+            "{} vs {}",
+            h.t,
+            t.length()
+        );
         assert!(tracer.closest(&ray_to(*t * 3.0, *t)).is_some());
     }
     // A ray starting 1e-6 above a unit-scale surface.

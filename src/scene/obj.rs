@@ -232,7 +232,12 @@ fn clean(text: &str) -> Cleaned {
     let mut warnings = Vec::new();
     let mut pending = String::new();
     let mut blanks = 0usize;
-    for raw in text.split('\n') {
+    let pieces: Vec<&str> = text.split('\n').collect();
+    let last = pieces.len() - 1;
+    for (i, raw) in pieces.into_iter().enumerate() {
+        if i == last && raw.is_empty() {
+            break;
+        }
         let raw = raw.strip_suffix('\r').unwrap_or(raw);
         if let Some(body) = raw.strip_suffix('\\') {
             pending.push_str(body);

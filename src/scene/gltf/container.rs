@@ -130,11 +130,11 @@ pub(super) fn parse_json(path: &Path, json: &[u8]) -> Result<gltf::json::Root, E
     if text.trim_ascii().is_empty() {
         return Err(Error::mesh(path, "the glTF JSON is empty"));
     }
-    let parsed = std::panic::catch_unwind(|| serde_json::from_slice::<gltf::json::Root>(text));
+    let parsed = crate::error::catch_panic(|| serde_json::from_slice::<gltf::json::Root>(text));
     match parsed {
-        Ok(Ok(root)) => Ok(root),
-        Ok(Err(e)) => Err(Error::mesh(path, json_problem(text, e))),
-        Err(_) => Err(Error::mesh(
+        Some(Ok(root)) => Ok(root),
+        Some(Err(e)) => Err(Error::mesh(path, json_problem(text, e))),
+        None => Err(Error::mesh(
             path,
             "not a valid glTF JSON document (the JSON reader failed)",
         )),

@@ -72,12 +72,11 @@ impl Report {
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
     let container = container::read(path)?;
     let root = container::parse_json(path, &container.json)?;
-    let guarded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        load_root(path, options, &root, container.bin.as_deref())
-    }));
+    let guarded =
+        crate::error::catch_panic(|| load_root(path, options, &root, container.bin.as_deref()));
     match guarded {
-        Ok(result) => result,
-        Err(_) => Err(Error::mesh(
+        Some(result) => result,
+        None => Err(Error::mesh(
             path,
             "the file could not be read: an internal check failed (please report this file)",
         )),
