@@ -74,8 +74,8 @@ fn connected_groups(cluster: &[Hit], scene: &Scene) -> Vec<Vec<usize>> {
     }
     for a in 0..n {
         let ta = &scene.triangles[cluster[a].triangle as usize];
-        for b in a + 1..n {
-            let tb = &scene.triangles[cluster[b].triangle as usize];
+        for (b, hb) in cluster.iter().enumerate().skip(a + 1) {
+            let tb = &scene.triangles[hb.triangle as usize];
             if ta.iter().any(|p| tb.contains(p)) {
                 let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
                 parent[ra] = rb;

@@ -317,15 +317,13 @@ fn misses_drop_tmin_tmax_line_and_cull() {
     assert!(r[0].t.unwrap() < -5.9);
     // From inside every hit is a back face: culling back faces leaves nothing.
     let inside = "0,0,0,0,0,1\n";
-    assert!(
-        records(
-            &cast(&m, &["--cull", "back"], inside)
-                .success()
-                .get_output()
-                .stdout
-        )[0]
-        .hit == false
+    let culled = records(
+        &cast(&m, &["--cull", "back"], inside)
+            .success()
+            .get_output()
+            .stdout,
     );
+    assert!(!culled[0].hit);
     assert!(
         records(
             &cast(&m, &["--cull", "front"], inside)
@@ -637,7 +635,7 @@ fn an_empty_or_degenerate_mesh_loads_and_every_ray_misses() {
         let p = dir.path().join(name);
         std::fs::write(&p, text).unwrap();
         let a = cast(&p, &[], "0,0,1,0,0,-1\n").success();
-        assert_eq!(records(&a.get_output().stdout)[0].hit, false);
+        assert!(!records(&a.get_output().stdout)[0].hit);
         assert!(String::from_utf8_lossy(&a.get_output().stderr).contains("warning"));
     }
 }
