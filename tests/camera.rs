@@ -2,7 +2,7 @@
 //! mean the same as flags, OpenCV and OpenGL poses render identical images, and
 //! `rays` prints what `cast` reads, streamed, quiet on a closed pipe.
 
-#[path = "render_support.rs"]
+#[path = "support/render.rs"]
 mod support;
 
 use support::*;

@@ -1,6 +1,6 @@
 //! `raypick pick`: hit records for pixels, equal to what `render` shows there.
 
-#[path = "render_support.rs"]
+#[path = "support/render.rs"]
 mod support;
 
 use support::*;

@@ -2,7 +2,7 @@
 //! sizes, miss values, layouts, selection, compression), hand-checked pixels, PNG
 //! previews, determinism, and `rays | cast` against `render` bit for bit.
 
-#[path = "render_support.rs"]
+#[path = "support/render.rs"]
 mod support;
 
 use exr::prelude::FlatSamples;
