@@ -3,8 +3,8 @@
 //! A ray through the interior of a triangle crosses the surface once. A ray through
 //! a shared edge or vertex is reported by every triangle that shares it (the
 //! watertight kernel gives exact zero barycentrics there), so hits at the same
-//! point must be merged. Hits at (nearly) the same t on triangles that share a
-//! vertex form a cluster; each hit contributes the signed fraction of a full turn
+//! point must be merged. Hits at (nearly) the same t that lie on an edge or vertex
+//! their triangles share form a group; each hit contributes the signed fraction of a full turn
 //! that its triangle covers around the hit point, seen along the ray: 1 inside,
 //! 1/2 on an edge, (projected corner angle)/2π at a vertex, positive when the ray
 //! sees the front side, negative for the back. The cluster crosses the surface
@@ -61,7 +61,9 @@ fn cluster_crossings(cluster: &[Hit], scene: &Scene, d: Vec3) -> u32 {
     total
 }
 
-/// Splits a cluster into groups of triangles connected by shared vertex positions.
+/// Splits a cluster into groups of hits at one point of the surface: two hits join
+/// when their triangles share vertices and both hits lie on what they share (the
+/// weights of the vertices not shared are zero), i.e. on a common edge or vertex.
 fn connected_groups(cluster: &[Hit], scene: &Scene) -> Vec<Vec<usize>> {
     let n = cluster.len();
     let mut parent: Vec<usize> = (0..n).collect();
@@ -73,10 +75,8 @@ fn connected_groups(cluster: &[Hit], scene: &Scene) -> Vec<Vec<usize>> {
         x
     }
     for a in 0..n {
-        let ta = &scene.triangles[cluster[a].triangle as usize];
-        for (b, hb) in cluster.iter().enumerate().skip(a + 1) {
-            let tb = &scene.triangles[hb.triangle as usize];
-            if ta.iter().any(|p| tb.contains(p)) {
+        for b in a + 1..n {
+            if same_point(&cluster[a], &cluster[b], scene) {
                 let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
                 parent[ra] = rb;
             }
@@ -97,9 +97,31 @@ fn connected_groups(cluster: &[Hit], scene: &Scene) -> Vec<Vec<usize>> {
     groups
 }
 
+/// True when both hits lie on vertices their triangles share.
+fn same_point(a: &Hit, b: &Hit, scene: &Scene) -> bool {
+    let ta = &scene.triangles[a.triangle as usize];
+    let tb = &scene.triangles[b.triangle as usize];
+    on_shared(a, ta, tb) && on_shared(b, tb, ta)
+}
+
+/// The weight `hit` puts on the corners of `own` that `other` lacks is zero.
+fn on_shared(hit: &Hit, own: &[Vec3; 3], other: &[Vec3; 3]) -> bool {
+    let w = [1.0 - hit.u - hit.v, hit.u, hit.v];
+    let mut shared = 0;
+    let mut outside = 0.0f32;
+    for (k, p) in own.iter().enumerate() {
+        if other.contains(p) {
+            shared += 1;
+        } else {
+            outside += w[k].abs();
+        }
+    }
+    shared > 0 && outside <= ZERO_WEIGHT
+}
+
 /// A barycentric weight this small puts the hit on the opposite edge (the kernel's
 /// weights are exact zeros there, but 1-u-v carries rounding).
-const ZERO_WEIGHT: f32 = 1e-5;
+const ZERO_WEIGHT: f32 = 1e-6;
 
 /// The signed fraction of a full turn around the hit point that the hit triangle
 /// covers, seen along the ray.

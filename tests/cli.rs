@@ -748,3 +748,15 @@ fn stats_and_bench_print_their_json() {
         "random rays aim at the bounds"
     );
 }
+
+#[test]
+fn regression_a_ray_grazing_near_a_vertex_counts_both_crossings() {
+    // QA B1: entering and leaving 5e-6 apart near a vertex was merged into one crossing.
+    let ray = "0.056322671473026276,-2.691520929336548,1.3238366842269897,-0.5696981549263,2.04494309425354,-1.8880908489227295\n";
+    let out = cast(&fixture("obj/graze_patch.obj"), &["--query", "count"], ray)
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    assert_eq!(String::from_utf8(out).unwrap(), "{\"ray\":0,\"count\":2}\n");
+}

@@ -303,7 +303,7 @@ fn culling_matches_brute_force_filtering() {
 // ---------------------------------------------------------------- watertightness
 
 fn icosphere_scene() -> (Mesh, Scene) {
-    let m = generate::icosphere(3, 1.0);
+    let m = generate::icosphere(5, 1.0);
     let s = m.to_scene();
     (m, s)
 }
@@ -341,7 +341,7 @@ fn rays_through_vertices_and_edges_of_a_closed_mesh_never_escape() {
     let mut rng = SplitMix64::new(11);
     let mut scratch = Vec::new();
     let targets = targets(&m);
-    assert_eq!(targets.len(), 642 + 1920);
+    assert_eq!(targets.len(), 10242 + 30720);
     for (i, &t) in targets.iter().enumerate() {
         let inside = [Vec3::ZERO, rng.unit_vector() * 0.3 * rng.f32()];
         for o in inside {
