@@ -594,3 +594,39 @@ fn uv_is_zero_and_n_is_ng_without_texcoords_and_normals() {
         [0.0, 0.0, 1.0]
     );
 }
+
+#[test]
+fn regression_an_unwritable_preview_leaves_the_previous_exr_alone() {
+    // QA B4: the EXR was truncated before the preview path failed.
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("tri.obj");
+    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let exr = dir.path().join("good.exr");
+    let run = |extra: &[&str]| {
+        assert_cmd::Command::cargo_bin("raypick")
+            .unwrap()
+            .arg("render")
+            .arg(&mesh)
+            .args(["--size", "8x8", "-o"])
+            .arg(&exr)
+            .args(extra)
+            .assert()
+    };
+    run(&[]).success();
+    let before = std::fs::read(&exr).unwrap();
+    assert!(!before.is_empty());
+    let bad = dir.path().join("no/such/dir/p.png");
+    run(&["--preview", bad.to_str().unwrap()]).code(2);
+    assert_eq!(std::fs::read(&exr).unwrap(), before);
+    let fresh = dir.path().join("fresh.exr");
+    assert_cmd::Command::cargo_bin("raypick")
+        .unwrap()
+        .arg("render")
+        .arg(&mesh)
+        .args(["--size", "8x8", "-o"])
+        .arg(&fresh)
+        .args(["--preview", bad.to_str().unwrap()])
+        .assert()
+        .code(2);
+    assert!(!fresh.exists(), "no empty EXR left behind");
+}

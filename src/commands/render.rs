@@ -101,14 +101,23 @@ fn check_memory(
     Ok(())
 }
 
-/// Fails before the render, not after it, when an output cannot be created.
+/// Fails before the render, not after it, when an output cannot be created. An
+/// existing file is opened without truncation and a new one removed again, so a run
+/// that fails later leaves earlier outputs as they were.
 fn check_writable(path: &std::path::Path) -> Result<(), Error> {
     if path == std::path::Path::new("-") {
         return Ok(());
     }
-    std::fs::File::create(path)
-        .map(drop)
-        .map_err(|e| Error::io(path, e))
+    let existed = path.exists();
+    std::fs::OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))?;
+    if !existed {
+        let _ = std::fs::remove_file(path);
+    }
+    Ok(())
 }
 
 /// Which surface attributes the selected channels and the preview need.
