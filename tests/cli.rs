@@ -760,3 +760,48 @@ fn regression_a_ray_grazing_near_a_vertex_counts_both_crossings() {
         .clone();
     assert_eq!(String::from_utf8(out).unwrap(), "{\"ray\":0,\"count\":2}\n");
 }
+
+#[test]
+fn regression_a_byte_order_mark_before_rays_is_skipped() {
+    // QA B3: Excel's "CSV UTF-8" and PowerShell write a BOM.
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    for input in [
+        "\u{feff}ox,oy,oz,dx,dy,dz\n0,0,5,0,0,-1\n",
+        "\u{feff}0,0,5,0,0,-1\n",
+        "\u{feff}{\"origin\":[0,0,5],\"direction\":[0,0,-1]}\n",
+        "\u{feff}[{\"origin\":[0,0,5],\"direction\":[0,0,-1]}]\n",
+    ] {
+        let r = records(&cast(&m, &[], input).success().get_output().stdout);
+        assert!(r.len() == 1 && r[0].hit, "{input:?}");
+    }
+}
+
+#[test]
+fn regression_bench_with_a_closed_stdout_exits_zero() {
+    // QA B2: bench's last line was a println! that panicked on a closed pipe.
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_raypick"))
+        .arg("bench")
+        .arg(&m)
+        .args(["--random", "100", "--repeat", "1", "-q"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end at once.
+    let mut child = child;
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -68,8 +68,9 @@ pub fn run(args: &BenchArgs, common: &Common) -> Result<(), Error> {
         "mrays_per_s": rays.len() as f64 / median / 1e6,
         "hits": hits,
     });
-    println!("{report}");
-    Ok(())
+    let mut out = super::Output::open(None)?;
+    out.write(format!("{report}\n").as_bytes())?;
+    out.finish()
 }
 
 fn bench_rays(args: &BenchArgs, scene: &Scene) -> Result<Vec<Ray>, Error> {

@@ -164,6 +164,7 @@ pub fn open(
         }
     };
     let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), &name);
+    reader.skip_bom()?;
     let by_ext = path.and_then(
         |p| match p.extension()?.to_str()?.to_ascii_lowercase().as_str() {
             "csv" | "txt" => Some(RayFormat::Csv),
@@ -208,6 +209,16 @@ impl LineReader {
 
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// Drops a UTF-8 byte order mark at the start (Excel and PowerShell write one).
+    pub fn skip_bom(&mut self) -> Result<(), Error> {
+        let name = PathBuf::from(&self.name);
+        let buf = self.inner.fill_buf().map_err(|e| Error::io(&name, e))?;
+        if buf.starts_with(b"\xEF\xBB\xBF") {
+            self.inner.consume(3);
+        }
+        Ok(())
     }
 
     /// Peeks at the first byte that is not whitespace, consuming only whitespace.
