@@ -805,3 +805,51 @@ fn regression_bench_with_a_closed_stdout_exits_zero() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn regression_obj_faces_without_vt_or_vn_do_not_borrow_them() {
+    // QA B6: tobj gives faces without vt/vn another vertex's indices.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("mixed.obj");
+    std::fs::write(
+        &p,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0.1 0.2\nvt 0.3 0.4\nvt 0.5 0.6\nvn 0 1 0\n\
+         f 1/1/1 2/2/1 3/3/1\nf 2 4 3\n",
+    )
+    .unwrap();
+    let r = records(
+        &cast(&p, &["-q"], "0.2,0.2,1,0,0,-1\n0.8,0.8,1,0,0,-1\n")
+            .success()
+            .get_output()
+            .stdout,
+    );
+    assert!(r[0].texcoord_0.is_some());
+    assert_eq!(
+        r[0].normal,
+        Some([0.0, 1.0, 0.0]),
+        "the file's normal where the face has one"
+    );
+    assert_eq!(r[1].triangle, Some(1));
+    assert_eq!(r[1].texcoord_0, None, "no borrowed texcoord");
+    assert_eq!(
+        r[1].normal,
+        Some([0.0, 0.0, 1.0]),
+        "the geometric normal where the face has none"
+    );
+}
+
+#[test]
+fn regression_absurd_thread_counts_are_refused() {
+    // QA B5: --threads 100000 aborted the process.
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    for n in ["0", "100000"] {
+        raypick()
+            .args(["--threads", n, "cast"])
+            .arg(&m)
+            .write_stdin("")
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains("--threads"));
+    }
+}

@@ -32,12 +32,19 @@ pub fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
+/// More worker threads than this only cost memory and start-up time.
+pub const MAX_THREADS: usize = 256;
+
 /// Sets up the rayon pool: `--threads N`, and stacks big enough for deep trees.
 fn configure_threads(threads: Option<usize>) -> Result<(), Error> {
-    if threads == Some(0) {
-        return Err(Error::usage("--threads must be at least 1"));
+    if let Some(n) = threads {
+        if !(1..=MAX_THREADS).contains(&n) {
+            return Err(Error::usage(format!(
+                "--threads must be between 1 and {MAX_THREADS}, not {n}"
+            )));
+        }
     }
-    let mut b = rayon::ThreadPoolBuilder::new().stack_size(64 << 20);
+    let mut b = rayon::ThreadPoolBuilder::new().stack_size(32 << 20);
     if let Some(n) = threads {
         b = b.num_threads(n);
     }

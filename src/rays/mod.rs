@@ -167,7 +167,7 @@ pub fn open(
     reader.skip_bom()?;
     let by_ext = path.and_then(
         |p| match p.extension()?.to_str()?.to_ascii_lowercase().as_str() {
-            "csv" | "txt" => Some(RayFormat::Csv),
+            "csv" => Some(RayFormat::Csv),
             "jsonl" | "ndjson" => Some(RayFormat::Jsonl),
             "json" => Some(RayFormat::Json),
             _ => None,

@@ -253,14 +253,16 @@ pub struct LoadOptions {
     pub scene: Option<usize>,
 }
 
-/// A triangle can be hit when its vertices are finite and it has non-zero area.
+/// A triangle can be hit when its vertices are finite and it has non-zero area in
+/// f32 (the precision the kernels work in: edges around 1e19 overflow it, edges
+/// around 1e-30 underflow it, and such triangles could never be hit).
 pub fn is_hittable(tri: &[Vec3; 3]) -> bool {
     let [a, b, c] = *tri;
     if !(a.is_finite() && b.is_finite() && c.is_finite()) {
         return false;
     }
-    let n = (b.as_dvec3() - a.as_dvec3()).cross(c.as_dvec3() - a.as_dvec3());
-    n.length_squared() > 0.0
+    let n = (b - a).cross(c - a);
+    n.is_finite() && n != Vec3::ZERO
 }
 
 fn read_head(path: &Path) -> Result<Vec<u8>, crate::Error> {

@@ -56,7 +56,7 @@ pub fn load(path: &Path) -> Result<Scene, Error> {
     scene.tables.materials = materials;
     scene.skipped.lines = cleaned.lines;
     scene.skipped.points = cleaned.points;
-    build(&mut scene, &models);
+    build(&mut scene, &models, &cleaned.faces);
     Ok(scene)
 }
 
@@ -206,8 +206,32 @@ fn lossy(bytes: &[u8], warnings: &mut Vec<String>) -> String {
     }
 }
 
+/// Which attribute slots (`v/vt/vn`) each `f` line fills, in file order (the order
+/// of tobj's faces). tobj gives a face without vt/vn the indices of another vertex
+/// whenever the file has any vt/vn at all, so these flags decide per face whether
+/// its texture coordinates and normals are real.
+fn face_slots(text: &str) -> Vec<[bool; 2]> {
+    let mut out = Vec::new();
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        if words.next() != Some("f") {
+            continue;
+        }
+        let corners: Vec<Vec<&str>> = words.map(|w| w.split('/').collect()).collect();
+        let all = |slot: usize| {
+            !corners.is_empty()
+                && corners
+                    .iter()
+                    .all(|c| c.get(slot).is_some_and(|s| !s.is_empty()))
+        };
+        out.push([all(1), all(2)]);
+    }
+    out
+}
+
 struct Cleaned {
     text: String,
+    faces: Vec<[bool; 2]>,
     lines: usize,
     points: usize,
     warnings: Vec<String>,
@@ -273,8 +297,10 @@ fn clean(text: &str) -> Cleaned {
     if strip_colours {
         warnings.push("only some vertices have colours; color_0 dropped".into());
     }
+    let faces = face_slots(&out);
     Cleaned {
         text: out,
+        faces,
         lines,
         points,
         warnings,
@@ -282,7 +308,8 @@ fn clean(text: &str) -> Cleaned {
 }
 
 /// Fans tobj's polygons into the scene, one part per (mesh, material).
-fn build(scene: &mut Scene, models: &[tobj::Model]) {
+fn build(scene: &mut Scene, models: &[tobj::Model], faces: &[[bool; 2]]) {
+    let mut next_face = 0usize;
     let mut normal = Attribute::new("normal", AttributeKind::Normal, 3);
     let mut texcoord = Attribute::new("texcoord_0", AttributeKind::Generic, 2);
     let mut color = Attribute::new("color_0", AttributeKind::Generic, 3);
@@ -362,6 +389,9 @@ fn build(scene: &mut Scene, models: &[tobj::Model]) {
             let n = arity as usize;
             let corners = start..start + n;
             start += n;
+            // tobj's faces are the file's `f` lines in order.
+            let [face_tc, face_n] = faces.get(next_face).copied().unwrap_or([false; 2]);
+            next_face += 1;
             if n < 3 {
                 if n == 1 {
                     scene.skipped.points += 1;
@@ -389,10 +419,10 @@ fn build(scene: &mut Scene, models: &[tobj::Model]) {
                 };
                 texcoord
                     .corners
-                    .push(corner(has_tc, &m.texcoord_indices, tc_base));
+                    .push(corner(has_tc && face_tc, &m.texcoord_indices, tc_base));
                 normal
                     .corners
-                    .push(corner(has_n, &m.normal_indices, n_base));
+                    .push(corner(has_n && face_n, &m.normal_indices, n_base));
                 color.corners.push(corner(has_c, &m.indices, c_base));
             }
             face_in_mesh += 1;
