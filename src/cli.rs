@@ -216,7 +216,7 @@ pub struct RenderArgs {
     #[arg(long, value_name = "PNG")]
     pub preview: Option<PathBuf>,
     /// Pass for the preview: depth, normal, uv, triangle, mesh, instance, facing.
-    #[arg(long, default_value = "depth")]
+    #[arg(long, default_value = "depth", requires = "preview")]
     pub pass: String,
     #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
     pub kernel: KernelKind,

@@ -34,6 +34,17 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     let compression = exr::compression(&args.compression).map_err(Error::usage)?;
     let selected = channels::select(args.channels.as_deref()).map_err(Error::usage)?;
     let pass = Pass::parse(&args.pass).map_err(Error::usage)?;
+    let ext = |p: &std::path::Path| {
+        p.extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+    };
+    if matches!(ext(&args.output).as_deref(), Some("png" | "jpg" | "jpeg")) {
+        return Err(Error::usage(format!(
+            "-o {}: render writes an EXR; use --preview for a PNG picture",
+            args.output.display()
+        )));
+    }
     let scene = load_scene(&args.mesh, common)?;
     let camera = Camera::from_args(&args.camera, Some(&scene))?;
     if common.verbose {
