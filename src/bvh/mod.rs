@@ -17,7 +17,11 @@
 
 use crate::intersect::{Kernel, TriangleHit};
 use crate::scene::Scene;
-use glam::{Vec3, Vec3A};
+pub mod node;
+
+use glam::Vec3;
+pub use node::SimdPath;
+use node::{ChildTest, RayConsts};
 use obvhs::aabb::Aabb;
 use obvhs::cwbvh::node::CwBvhNode;
 
@@ -83,12 +87,9 @@ pub struct Bvh {
     ids: Vec<u32>,
     /// Triangle vertices by slot.
     tris: Vec<[Vec3; 3]>,
+    /// The child-test implementation in use.
+    path: SimdPath,
 }
-
-/// Per-node constants for the conservative child-box decode.
-const BOX_SLACK: f32 = 4.8e-7;
-/// Relative widening of slab distances (2γ₃, Ize 2013, rounded up).
-const SLAB_SLACK: f32 = 4.0e-7;
 
 impl Bvh {
     /// Builds over the hittable triangles of `scene`. Runs on a thread with a large
@@ -103,6 +104,7 @@ impl Bvh {
                 nodes: Vec::new(),
                 ids,
                 tris: Vec::new(),
+                path: SimdPath::detect(),
             };
         }
         let aabbs: Vec<Aabb> = ids
@@ -141,7 +143,29 @@ impl Bvh {
             nodes: cw.nodes,
             ids: slot_ids,
             tris,
+            path: SimdPath::detect(),
         }
+    }
+
+    /// The child-test implementation the queries use.
+    pub fn simd_path(&self) -> SimdPath {
+        self.path
+    }
+
+    /// Chooses the child-test implementation (tests compare them; answers do not
+    /// change). Returns false, and keeps the current path, if this CPU lacks it.
+    pub fn set_simd_path(&mut self, path: SimdPath) -> bool {
+        if path.available() {
+            self.path = path;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Number of CwBvh nodes (for statistics).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
     }
 
     /// Number of triangles in the tree.
@@ -217,10 +241,10 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut tmax = ray.tmax;
         self.traverse(ray, &mut tmax, |slot, tmax| {
-            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
-                if accept(self.ids[slot]) {
-                    out.push(hit(h, self.ids[slot]));
-                }
+            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax)
+                && accept(self.ids[slot])
+            {
+                out.push(hit(h, self.ids[slot]));
             }
             true
         });
@@ -241,49 +265,172 @@ impl Bvh {
 
     /// Walks every leaf slot whose box the ray may cross within `[tmin, *tmax]`,
     /// nearest boxes first. `visit(slot, tmax)` may shrink `tmax`; returning false
-    /// stops the walk.
-    fn traverse(
+    /// stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
+    #[inline(always)]
+    fn traverse(&self, ray: &TraceRay, tmax: &mut f32, visit: impl FnMut(usize, &mut f32) -> bool) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        match self.path {
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 => {
+                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
+                // said so (`build`, `set_simd_path`).
+                unsafe { self.traverse_avx2(ray, tmax, visit) }
+            }
+            _ => {
+                // SAFETY: the scalar test needs no CPU feature.
+                unsafe { self.walk::<node::Scalar>(ray, tmax, visit) }
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn traverse_avx2(
+        &self,
+        ray: &TraceRay,
+        tmax: &mut f32,
+        visit: impl FnMut(usize, &mut f32) -> bool,
+    ) {
+        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        unsafe { self.walk::<node::Avx2>(ray, tmax, visit) }
+    }
+
+    /// The traversal loop, generic over the child test.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn walk<T: ChildTest>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         mut visit: impl FnMut(usize, &mut f32) -> bool,
     ) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        let o = Vec3A::from(ray.origin);
-        let inv = Vec3A::from(ray.direction).map(robust_inverse);
-        let mut stack: Vec<(u32, f32)> = Vec::with_capacity(64);
-        stack.push((0, ray.tmin));
-        let mut children: [(f32, u8); 8] = [(0.0, 0); 8];
-        while let Some((index, near)) = stack.pop() {
-            if near > *tmax {
-                continue;
-            }
-            let node = &self.nodes[index as usize];
-            let n = hit_children(node, o, inv, ray.tmin, *tmax, &mut children);
-            // Leaves first in near-to-far order, then inner nodes pushed far-to-near.
-            children[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            for &(cnear, slot) in &children[..n] {
-                let meta = node.child_meta[slot as usize];
-                if is_inner(meta) || cnear > *tmax {
-                    continue;
+        let r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
+        let mut stack = Stack::new();
+        let mut near = [0f32; 8];
+        let mut keys = [0u64; 8];
+        let mut current: (u32, f32) = (0, ray.tmin);
+        loop {
+            let (index, entry) = current;
+            if entry <= *tmax {
+                let node = &self.nodes[index as usize];
+                // SAFETY: forwarded from the caller.
+                let mask = unsafe { T::test(node, &r, *tmax, &mut near) };
+                // Sort the hit children by (entry distance, slot): keys order like
+                // the floats (total order), ties by slot, so the walk is the same
+                // whatever the child test's implementation.
+                let mut n = 0;
+                let mut m = mask;
+                while m != 0 {
+                    let slot = m.trailing_zeros();
+                    m &= m - 1;
+                    let key = ((ordered(near[slot as usize]) as u64) << 8) | slot as u64;
+                    let mut j = n;
+                    while j > 0 && keys[j - 1] > key {
+                        keys[j] = keys[j - 1];
+                        j -= 1;
+                    }
+                    keys[j] = key;
+                    n += 1;
                 }
-                let first = node.primitive_base_idx + (meta & 0x1f) as u32;
-                let count = (meta >> 5).count_ones();
-                for prim in first..first + count {
-                    if !visit(prim as usize, tmax) {
-                        return;
+                // Leaves first, near to far.
+                if mask & !(node.imask as u32) != 0 {
+                    for &key in &keys[..n] {
+                        let slot = (key & 0xff) as usize;
+                        let meta = node.child_meta[slot];
+                        if is_inner(meta) || unordered((key >> 8) as u32) > *tmax {
+                            continue;
+                        }
+                        let first = node.primitive_base_idx + (meta & 0x1f) as u32;
+                        let count = (meta >> 5).count_ones();
+                        for prim in first..first + count {
+                            if !visit(prim as usize, tmax) {
+                                return;
+                            }
+                        }
                     }
                 }
-            }
-            for &(cnear, slot) in children[..n].iter().rev() {
-                let meta = node.child_meta[slot as usize];
-                if is_inner(meta) && cnear <= *tmax {
-                    let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
-                    stack.push((node.child_base_idx + below.count_ones(), cnear));
+                // Inner children: the nearest becomes the current node, the others
+                // are pushed far to near (the order a push-all-then-pop walk has).
+                let mut next: Option<(u32, f32)> = None;
+                for &key in keys[..n].iter().rev() {
+                    let slot = (key & 0xff) as usize;
+                    let meta = node.child_meta[slot];
+                    let cnear = unordered((key >> 8) as u32);
+                    if is_inner(meta) && cnear <= *tmax {
+                        if let Some(far) = next {
+                            stack.push(far);
+                        }
+                        let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
+                        next = Some((node.child_base_idx + below.count_ones(), cnear));
+                    }
+                }
+                if let Some(nx) = next {
+                    current = nx;
+                    continue;
                 }
             }
+            match stack.pop() {
+                Some(c) => current = c,
+                None => return,
+            }
+        }
+    }
+}
+
+/// f32 → u32 preserving order (negative below positive, -0 below +0).
+#[inline(always)]
+fn ordered(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+/// The inverse of [`ordered`].
+#[inline(always)]
+fn unordered(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
+}
+
+/// The traversal stack: 64 entries inline, more spill into a Vec (never clamped).
+struct Stack {
+    inline: [(u32, f32); 64],
+    len: usize,
+    spill: Vec<(u32, f32)>,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Stack {
+        Stack {
+            inline: [(0, 0.0); 64],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, e: (u32, f32)) {
+        if self.len < 64 {
+            self.inline[self.len] = e;
+        } else {
+            self.spill.push(e);
+        }
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        if self.len >= 64 {
+            self.spill.pop()
+        } else {
+            Some(self.inline[self.len])
         }
     }
 }
@@ -300,65 +447,6 @@ fn hit(h: TriangleHit, triangle: u32) -> Hit {
 #[inline]
 fn is_inner(meta: u8) -> bool {
     (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24
-}
-
-/// 1/d, with a huge finite value for zero components so no slab test meets 0·∞.
-#[inline]
-fn robust_inverse(d: f32) -> f32 {
-    if d.abs() < 1e-30 {
-        if d.is_sign_negative() { -1e30 } else { 1e30 }
-    } else {
-        1.0 / d
-    }
-}
-
-/// Tests the node's children against the ray; writes (near, slot) of every hit child.
-#[inline]
-fn hit_children(
-    node: &CwBvhNode,
-    o: Vec3A,
-    inv: Vec3A,
-    tmin: f32,
-    tmax: f32,
-    out: &mut [(f32, u8); 8],
-) -> usize {
-    let p = Vec3A::from(node.p);
-    let ext = Vec3A::new(
-        f32::from_bits((node.e[0] as u32) << 23),
-        f32::from_bits((node.e[1] as u32) << 23),
-        f32::from_bits((node.e[2] as u32) << 23),
-    );
-    let slack = (p.abs() + ext * 256.0) * BOX_SLACK;
-    let mut n = 0;
-    for slot in 0..8 {
-        if node.child_meta[slot] == 0 {
-            continue;
-        }
-        let qmin = Vec3A::new(
-            node.child_min_x[slot] as f32,
-            node.child_min_y[slot] as f32,
-            node.child_min_z[slot] as f32,
-        );
-        let qmax = Vec3A::new(
-            node.child_max_x[slot] as f32,
-            node.child_max_y[slot] as f32,
-            node.child_max_z[slot] as f32,
-        );
-        let bmin = p + ext * qmin - slack;
-        let bmax = p + ext * qmax + slack;
-        let t0 = (bmin - o) * inv;
-        let t1 = (bmax - o) * inv;
-        let near = t0.min(t1).max_element();
-        let far = t0.max(t1).min_element();
-        let near = near - near.abs() * SLAB_SLACK;
-        let far = far + far.abs() * SLAB_SLACK;
-        let near = near.max(tmin);
-        if near <= far.min(tmax) {
-            out[n] = (near, slot as u8);
-            n += 1;
-        }
-    }
-    n
 }
 
 /// Sorts hits by (t, triangle) and keeps one hit per triangle (a triangle can sit in
@@ -446,10 +534,10 @@ pub mod brute {
         out.clear();
         let p = kernel.prepare(ray.origin, ray.direction);
         for (i, tri) in scene.triangles.iter().enumerate() {
-            if scene.valid[i] {
-                if let Some(h) = K::intersect(&p, tri, ray.tmin, ray.tmax) {
-                    out.push(hit(h, i as u32));
-                }
+            if scene.valid[i]
+                && let Some(h) = K::intersect(&p, tri, ray.tmin, ray.tmax)
+            {
+                out.push(hit(h, i as u32));
             }
         }
         sort_and_dedupe(out);

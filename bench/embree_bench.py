@@ -1,0 +1,69 @@
+"""Embree (embreex) reference timings on the same scenes and rays as `raypick bench`.
+
+usage: embree_bench.py MESH.obj RAYS.csv QUERY(closest|any) REPEAT THREADS
+
+Prints one JSON line: build_s (scene commit + the lazy BVH build that embreex
+defers to the first query, timed on one ray), trace_s (median), trace_min_s,
+trace_max_s, mrays_per_s, hits. Rays are split into THREADS contiguous slices and
+traced by Python threads (embreex releases the GIL inside run() if it can; the
+script measures whatever the binding does). Reading the files is not timed.
+"""
+import json, sys, time, threading
+import numpy as np
+import trimesh
+from embreex import rtcore_scene as rtcs
+from embreex.mesh_construction import TriangleMesh
+
+
+def load_rays(path):
+    cache = path + ".npy"
+    try:
+        return np.load(cache)
+    except OSError:
+        a = np.loadtxt(path, delimiter=",", skiprows=1, dtype=np.float32)
+        np.save(cache, a)
+        return a
+
+
+def main():
+    mesh_path, rays_path, query, repeat, threads = sys.argv[1:6]
+    repeat, threads = int(repeat), int(threads)
+    mesh = trimesh.load(mesh_path, process=False, force="mesh")
+    rays = load_rays(rays_path)
+    o = np.ascontiguousarray(rays[:, 0:3], dtype=np.float32)
+    d = np.ascontiguousarray(rays[:, 3:6], dtype=np.float32)
+    t = time.perf_counter()
+    scene = rtcs.EmbreeScene()
+    TriangleMesh(scene, mesh.vertices.astype(np.float32), mesh.faces.astype(np.int32))
+    scene.run(o[:1], d[:1], query="INTERSECT")  # forces the lazy BVH build
+    build_s = time.perf_counter() - t
+    q = "INTERSECT" if query == "closest" else "OCCLUDED"
+    n = len(o)
+    bounds = np.linspace(0, n, threads + 1).astype(int)
+    times, hits = [], 0
+    for _ in range(repeat):
+        out = [None] * threads
+
+        def work(k):
+            a, b = bounds[k], bounds[k + 1]
+            out[k] = scene.run(o[a:b], d[a:b], query=q)
+
+        t = time.perf_counter()
+        ts = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
+        for x in ts:
+            x.start()
+        for x in ts:
+            x.join()
+        times.append(time.perf_counter() - t)
+        r = np.concatenate(out)
+        # INTERSECT: primID, -1 on miss; OCCLUDED: 0 occluded, -1 not.
+        hits = int((r != -1).sum())
+    times.sort()
+    med = times[len(times) // 2]
+    print(json.dumps({"triangles": int(len(mesh.faces)), "rays": n, "threads": threads,
+                      "query": query, "build_s": build_s, "trace_s": med,
+                      "trace_min_s": times[0], "trace_max_s": times[-1],
+                      "mrays_per_s": n / med / 1e6, "hits": hits}))
+
+
+main()

@@ -1,0 +1,332 @@
+//! The benchmark's scene and ray generator (used by `bench/run.sh`; not part of the
+//! `raypick` command line).
+//!
+//! ```text
+//! cargo run --release --example generate -- icosphere LEVEL OUT.obj    20·4^LEVEL triangles (7: 327,680; 8: 1,310,720)
+//! cargo run --release --example generate -- terrain N OUT.obj          N×N vertex height field, 2(N-1)² triangles
+//! cargo run --release --example generate -- soup N OUT.obj [SEED]      N random triangles in the unit cube
+//! cargo run --release --example generate -- camera W H EYE TARGET FOV OUT.(csv|jsonl)
+//!                                                                      pinhole look-at rays (up +y, FOV vertical, degrees),
+//!                                                                      row-major from the top-left pixel centre
+//! cargo run --release --example generate -- random N MESH.obj OUT.(csv|jsonl) [SEED]
+//!                                                                      N rays from a sphere 1.5× the bounding sphere of
+//!                                                                      MESH's vertices, aimed at uniform points in its box
+//! ```
+//! `OUT` may be `-` for stdout (CSV unless the name ends in `.jsonl`; `-.jsonl` is
+//! stdout in JSON Lines). EYE and TARGET are `x,y,z`. Output is deterministic: the
+//! same arguments give the same bytes on every machine. Floats are printed in
+//! shortest round-trip form, so raypick and the Embree script read identical rays.
+
+use glam::{DVec3, Vec3};
+use raypick::random::SplitMix64;
+use std::collections::HashMap;
+use std::io::{BufWriter, Write};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let a: Vec<&str> = args.iter().map(String::as_str).collect();
+    let result = match a.as_slice() {
+        ["icosphere", level, out] => icosphere(level.parse().expect("LEVEL"), out),
+        ["terrain", n, out] => terrain(n.parse().expect("N"), out),
+        ["soup", n, out] => soup(n.parse().expect("N"), out, 1),
+        ["soup", n, out, seed] => soup(n.parse().expect("N"), out, seed.parse().expect("SEED")),
+        ["camera", w, h, eye, target, fov, out] => camera(
+            w.parse().expect("W"),
+            h.parse().expect("H"),
+            vec3(eye),
+            vec3(target),
+            fov.parse().expect("FOV"),
+            out,
+        ),
+        ["random", n, mesh, out] => random(n.parse().expect("N"), mesh, out, 7),
+        ["random", n, mesh, out, seed] => random(
+            n.parse().expect("N"),
+            mesh,
+            out,
+            seed.parse().expect("SEED"),
+        ),
+        _ => {
+            eprintln!(
+                "usage: generate icosphere LEVEL OUT | terrain N OUT | soup N OUT [SEED] | \
+                 camera W H EYE TARGET FOV OUT | random N MESH OUT [SEED]"
+            );
+            std::process::exit(2);
+        }
+    };
+    if let Err(e) = result
+        && e.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        eprintln!("generate: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn vec3(s: &str) -> Vec3 {
+    let v: Vec<f32> = s.split(',').map(|x| x.parse().expect("x,y,z")).collect();
+    assert_eq!(v.len(), 3, "expected x,y,z");
+    Vec3::new(v[0], v[1], v[2])
+}
+
+fn open(path: &str) -> std::io::Result<Box<dyn Write>> {
+    if path == "-" || path.starts_with("-.") {
+        Ok(Box::new(BufWriter::with_capacity(
+            1 << 20,
+            std::io::stdout(),
+        )))
+    } else {
+        Ok(Box::new(BufWriter::with_capacity(
+            1 << 20,
+            std::fs::File::create(path)?,
+        )))
+    }
+}
+
+fn push_f32(out: &mut Vec<u8>, x: f32) {
+    let mut b = ryu::Buffer::new();
+    let s = b.format_finite(x);
+    out.extend_from_slice(s.strip_suffix(".0").unwrap_or(s).as_bytes());
+}
+
+fn write_obj(path: &str, vertices: &[Vec3], faces: &[[u32; 3]]) -> std::io::Result<()> {
+    let mut w = open(path)?;
+    let mut line = Vec::with_capacity(64);
+    writeln!(w, "# raypick benchmark scene: {} triangles", faces.len())?;
+    for v in vertices {
+        line.clear();
+        line.extend_from_slice(b"v ");
+        push_f32(&mut line, v.x);
+        line.push(b' ');
+        push_f32(&mut line, v.y);
+        line.push(b' ');
+        push_f32(&mut line, v.z);
+        line.push(b'\n');
+        w.write_all(&line)?;
+    }
+    let mut ib = itoa::Buffer::new();
+    for f in faces {
+        line.clear();
+        line.push(b'f');
+        for &i in f {
+            line.push(b' ');
+            line.extend_from_slice(ib.format(i + 1).as_bytes());
+        }
+        line.push(b'\n');
+        w.write_all(&line)?;
+    }
+    w.flush()
+}
+
+/// A unit icosphere: the icosahedron, each triangle split in four LEVEL times, new
+/// vertices pushed onto the sphere (computed in f64, shared between neighbours).
+fn icosphere(level: u32, out: &str) -> std::io::Result<()> {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut verts: Vec<DVec3> = [
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 2);
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        let mut midpoint = |a: u32, b: u32, verts: &mut Vec<DVec3>| {
+            let key = (a.min(b), a.max(b));
+            *mid.entry(key).or_insert_with(|| {
+                verts.push(((verts[a as usize] + verts[b as usize]) * 0.5).normalize());
+                verts.len() as u32 - 1
+            })
+        };
+        for &[a, b, c] in &faces {
+            let ab = midpoint(a, b, &mut verts);
+            let bc = midpoint(b, c, &mut verts);
+            let ca = midpoint(c, a, &mut verts);
+            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    let v: Vec<Vec3> = verts.iter().map(|p| p.as_vec3()).collect();
+    write_obj(out, &v, &faces)
+}
+
+/// A height field over [-1,1]²: a few octaves of sines, heights within ±0.15.
+fn terrain(n: u32, out: &str) -> std::io::Result<()> {
+    assert!(n >= 2);
+    let mut v = Vec::with_capacity((n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            let x = -1.0 + 2.0 * i as f64 / (n - 1) as f64;
+            let z = -1.0 + 2.0 * j as f64 / (n - 1) as f64;
+            let mut h = 0.0;
+            let mut amp = 0.08;
+            let mut f = 3.0;
+            for k in 0..5 {
+                let ph = k as f64 * 1.7;
+                h += amp * ((f * x + ph).sin() * (f * 1.3 * z - ph).cos());
+                amp *= 0.5;
+                f *= 2.1;
+            }
+            v.push(Vec3::new(x as f32, h as f32, z as f32));
+        }
+    }
+    let mut faces = Vec::with_capacity(2 * ((n - 1) * (n - 1)) as usize);
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i;
+            let b = a + 1;
+            let c = a + n;
+            let d = c + 1;
+            // Counter-clockwise seen from +y.
+            faces.push([a, c, b]);
+            faces.push([b, c, d]);
+        }
+    }
+    write_obj(out, &v, &faces)
+}
+
+/// N independent triangles: centres uniform in the unit cube, corners within ±0.01
+/// of the centre (each triangle about 1% of the cube's edge across).
+fn soup(n: u32, out: &str, seed: u64) -> std::io::Result<()> {
+    let mut rng = SplitMix64::new(seed);
+    let mut v = Vec::with_capacity(3 * n as usize);
+    let mut faces = Vec::with_capacity(n as usize);
+    for i in 0..n {
+        let c = Vec3::new(rng.f32(), rng.f32(), rng.f32());
+        for _ in 0..3 {
+            let d = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 0.02 - 0.01;
+            v.push(c + d);
+        }
+        faces.push([3 * i, 3 * i + 1, 3 * i + 2]);
+    }
+    write_obj(out, &v, &faces)
+}
+
+struct RayWriter {
+    w: Box<dyn Write>,
+    jsonl: bool,
+    line: Vec<u8>,
+}
+
+impl RayWriter {
+    fn new(path: &str) -> std::io::Result<RayWriter> {
+        let jsonl = path.ends_with(".jsonl");
+        let mut w = open(path)?;
+        if !jsonl {
+            w.write_all(b"ox,oy,oz,dx,dy,dz\n")?;
+        }
+        Ok(RayWriter {
+            w,
+            jsonl,
+            line: Vec::with_capacity(128),
+        })
+    }
+
+    fn ray(&mut self, o: Vec3, d: Vec3) -> std::io::Result<()> {
+        let l = &mut self.line;
+        l.clear();
+        let vec = |l: &mut Vec<u8>, v: Vec3, sep: u8| {
+            push_f32(l, v.x);
+            l.push(sep);
+            push_f32(l, v.y);
+            l.push(sep);
+            push_f32(l, v.z);
+        };
+        if self.jsonl {
+            l.extend_from_slice(b"{\"origin\":[");
+            vec(l, o, b',');
+            l.extend_from_slice(b"],\"direction\":[");
+            vec(l, d, b',');
+            l.extend_from_slice(b"]}\n");
+        } else {
+            vec(l, o, b',');
+            l.push(b',');
+            vec(l, d, b',');
+            l.push(b'\n');
+        }
+        self.w.write_all(l)
+    }
+}
+
+fn camera(w: u32, h: u32, eye: Vec3, target: Vec3, fov: f32, out: &str) -> std::io::Result<()> {
+    let mut rw = RayWriter::new(out)?;
+    let fwd = (target - eye).normalize();
+    let right = fwd.cross(Vec3::Y).normalize();
+    let up = right.cross(fwd);
+    let half_h = (fov.to_radians() * 0.5).tan();
+    let half_w = half_h * w as f32 / h as f32;
+    for y in 0..h {
+        for x in 0..w {
+            let sx = ((x as f32 + 0.5) / w as f32 * 2.0 - 1.0) * half_w;
+            let sy = (1.0 - (y as f32 + 0.5) / h as f32 * 2.0) * half_h;
+            let d = (fwd + right * sx + up * sy).normalize() + Vec3::ZERO;
+            rw.ray(eye, d)?;
+        }
+    }
+    rw.w.flush()
+}
+
+/// Bounds of the `v` lines of an OBJ file.
+fn obj_bounds(path: &str) -> std::io::Result<(Vec3, Vec3)> {
+    let text = std::fs::read_to_string(path)?;
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for line in text.lines() {
+        if let Some(rest) = line.strip_prefix("v ") {
+            let p: Vec<f32> = rest
+                .split_ascii_whitespace()
+                .take(3)
+                .map(|x| x.parse().unwrap_or(0.0))
+                .collect();
+            let p = Vec3::new(p[0], p[1], p[2]);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    Ok((lo, hi))
+}
+
+fn random(n: u64, mesh: &str, out: &str, seed: u64) -> std::io::Result<()> {
+    let (lo, hi) = obj_bounds(mesh)?;
+    let c = (lo + hi) * 0.5;
+    let r = ((hi - lo).length() * 0.5).max(1e-6);
+    let mut rw = RayWriter::new(out)?;
+    for i in 0..n {
+        let mut rng = SplitMix64::new(seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let o = c + rng.unit_vector() * r * 1.5;
+        let target = lo + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * (hi - lo);
+        let d = (target - o).normalize_or(Vec3::Z) + Vec3::ZERO;
+        rw.ray(o, d)?;
+    }
+    rw.w.flush()
+}
