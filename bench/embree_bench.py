@@ -40,7 +40,7 @@ def main():
     q = "INTERSECT" if query == "closest" else "OCCLUDED"
     n = len(o)
     bounds = np.linspace(0, n, threads + 1).astype(int)
-    times, hits = [], 0
+    times, cpus, hits = [], [], 0
     for _ in range(repeat):
         out = [None] * threads
 
@@ -49,21 +49,24 @@ def main():
             out[k] = scene.run(o[a:b], d[a:b], query=q)
 
         t = time.perf_counter()
+        c = time.process_time()
         ts = [threading.Thread(target=work, args=(k,)) for k in range(threads)]
         for x in ts:
             x.start()
         for x in ts:
             x.join()
         times.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
         r = np.concatenate(out)
         # INTERSECT: primID, -1 on miss; OCCLUDED: 0 occluded, -1 not.
         hits = int((r != -1).sum())
     times.sort()
+    cpus.sort()
     med = times[len(times) // 2]
     print(json.dumps({"triangles": int(len(mesh.faces)), "rays": n, "threads": threads,
                       "query": query, "build_s": build_s, "trace_s": med,
                       "trace_min_s": times[0], "trace_max_s": times[-1],
-                      "mrays_per_s": n / med / 1e6, "hits": hits}))
+                      "mrays_per_s": n / med / 1e6, "trace_cpu_s": cpus[len(cpus) // 2], "hits": hits}))
 
 
 main()

@@ -21,9 +21,8 @@ pub mod node;
 
 use glam::Vec3;
 pub use node::SimdPath;
-use node::{ChildTest, RayConsts};
+use node::{ChildTest, RayConsts, WideNode};
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::node::CwBvhNode;
 
 /// A hit as the BVH reports it: triangle id plus the kernel's answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -82,7 +81,7 @@ pub struct TraceRay {
 
 /// The built tree and the triangles in tree order.
 pub struct Bvh {
-    nodes: Vec<CwBvhNode>,
+    nodes: Vec<WideNode>,
     /// Slot → triangle id.
     ids: Vec<u32>,
     /// Triangle vertices by slot.
@@ -139,8 +138,13 @@ impl Bvh {
             .iter()
             .map(|&i| scene.triangles[i as usize])
             .collect();
+        let nodes = {
+            use rayon::prelude::*;
+            cw.nodes.par_iter().map(WideNode::decode).collect()
+        };
+        drop(cw);
         Bvh {
-            nodes: cw.nodes,
+            nodes,
             ids: slot_ids,
             tris,
             path: SimdPath::detect(),
@@ -319,6 +323,19 @@ impl Bvh {
                 let node = &self.nodes[index as usize];
                 // SAFETY: forwarded from the caller.
                 let mask = unsafe { T::test(node, &r, *tmax, &mut near) };
+                // Ask for every child's memory now, so the cache misses of the
+                // children overlap instead of queueing one after another.
+                let mut m = mask;
+                while m != 0 {
+                    let slot = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let c = node.child[slot] as usize;
+                    if node.inner & (1 << slot) != 0 {
+                        prefetch(self.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
+                    } else {
+                        prefetch(self.tris.as_ptr().wrapping_add(c) as *const u8, 2);
+                    }
+                }
                 // Sort the hit children by (entry distance, slot): keys order like
                 // the floats (total order), ties by slot, so the walk is the same
                 // whatever the child test's implementation.
@@ -337,15 +354,14 @@ impl Bvh {
                     n += 1;
                 }
                 // Leaves first, near to far.
-                if mask & !(node.imask as u32) != 0 {
+                if mask & !(node.inner as u32) != 0 {
                     for &key in &keys[..n] {
                         let slot = (key & 0xff) as usize;
-                        let meta = node.child_meta[slot];
-                        if is_inner(meta) || unordered((key >> 8) as u32) > *tmax {
+                        let count = node.count[slot] as u32;
+                        if count == 0 || unordered((key >> 8) as u32) > *tmax {
                             continue;
                         }
-                        let first = node.primitive_base_idx + (meta & 0x1f) as u32;
-                        let count = (meta >> 5).count_ones();
+                        let first = node.child[slot];
                         for prim in first..first + count {
                             if !visit(prim as usize, tmax) {
                                 return;
@@ -356,16 +372,16 @@ impl Bvh {
                 // Inner children: the nearest becomes the current node, the others
                 // are pushed far to near (the order a push-all-then-pop walk has).
                 let mut next: Option<(u32, f32)> = None;
-                for &key in keys[..n].iter().rev() {
-                    let slot = (key & 0xff) as usize;
-                    let meta = node.child_meta[slot];
-                    let cnear = unordered((key >> 8) as u32);
-                    if is_inner(meta) && cnear <= *tmax {
-                        if let Some(far) = next {
-                            stack.push(far);
+                if mask & node.inner as u32 != 0 {
+                    for &key in keys[..n].iter().rev() {
+                        let slot = (key & 0xff) as usize;
+                        let cnear = unordered((key >> 8) as u32);
+                        if node.inner & (1 << slot) != 0 && cnear <= *tmax {
+                            if let Some(far) = next {
+                                stack.push(far);
+                            }
+                            next = Some((node.child[slot], cnear));
                         }
-                        let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
-                        next = Some((node.child_base_idx + below.count_ones(), cnear));
                     }
                 }
                 if let Some(nx) = next {
@@ -379,6 +395,24 @@ impl Bvh {
             }
         }
     }
+}
+
+/// Hints that `lines` cache lines from `p` will be read soon. Never faults: a
+/// prefetch of any address is harmless.
+#[inline(always)]
+fn prefetch(p: *const u8, lines: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for k in 0..lines {
+        // SAFETY: prefetch instructions do not access memory architecturally and
+        // cannot fault; SSE is part of the x86-64 baseline.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                p.wrapping_add(64 * k) as *const i8,
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, lines);
 }
 
 /// f32 → u32 preserving order (negative below positive, -0 below +0).
@@ -442,11 +476,6 @@ fn hit(h: TriangleHit, triangle: u32) -> Hit {
         v: h.v,
         triangle,
     }
-}
-
-#[inline]
-fn is_inner(meta: u8) -> bool {
-    (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24
 }
 
 /// Sorts hits by (t, triangle) and keeps one hit per triangle (a triangle can sit in
@@ -541,5 +570,43 @@ pub mod brute {
             }
         }
         sort_and_dedupe(out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stack_spills_past_its_inline_part_and_pops_in_order() {
+        let mut s = Stack::new();
+        for i in 0..200u32 {
+            s.push((i, i as f32));
+        }
+        for i in (0..200u32).rev() {
+            assert_eq!(s.pop(), Some((i, i as f32)));
+        }
+        assert_eq!(s.pop(), None);
+    }
+
+    #[test]
+    fn ordered_keys_sort_like_floats_and_round_trip() {
+        let xs = [
+            f32::NEG_INFINITY,
+            -1e30,
+            -1.0,
+            -0.0,
+            0.0,
+            1e-40,
+            1.0,
+            3e38,
+            f32::INFINITY,
+        ];
+        for w in xs.windows(2) {
+            assert!(ordered(w[0]) < ordered(w[1]), "{} < {}", w[0], w[1]);
+        }
+        for x in xs {
+            assert_eq!(unordered(ordered(x)).to_bits(), x.to_bits());
+        }
     }
 }

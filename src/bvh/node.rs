@@ -19,7 +19,6 @@
 //! never lost.
 
 use obvhs::cwbvh::node::CwBvhNode;
-use std::mem::offset_of;
 
 /// Relative widening of decoded child planes.
 pub const BOX_SLACK: f32 = 4.8e-7;
@@ -63,31 +62,80 @@ impl SimdPath {
     }
 }
 
+/// A tree node in raypick's own layout: the eight child boxes decoded once at build
+/// time (conservatively widened, see the module doc), child indices resolved.
+/// 256 bytes, four cache lines, aligned to them: the same size as an Embree BVH8 node.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct WideNode {
+    /// `[min_x, max_x, min_y, max_y, min_z, max_z]`, one lane per child slot.
+    pub planes: [[f32; 8]; 6],
+    /// Inner child: its node index. Leaf child: its first triangle slot.
+    pub child: [u32; 8],
+    /// Leaf child: its number of triangles (1 to 3); 0 for inner and empty slots.
+    pub count: [u8; 8],
+    /// Bit i: slot i holds a child.
+    pub valid: u8,
+    /// Bit i: slot i holds an inner node.
+    pub inner: u8,
+}
+
+impl WideNode {
+    /// Decodes an obvhs CwBvh node: planes `p + ext·q` widened outwards by
+    /// `(|p| + 256·ext)·BOX_SLACK`.
+    #[allow(clippy::needless_range_loop)]
+    pub fn decode(node: &CwBvhNode) -> WideNode {
+        let p = [node.p.x, node.p.y, node.p.z];
+        let ext = node.e.map(|e| f32::from_bits((e as u32) << 23));
+        let slack = [0, 1, 2].map(|a| (p[a].abs() + ext[a] * 256.0) * BOX_SLACK);
+        let q = [
+            &node.child_min_x,
+            &node.child_max_x,
+            &node.child_min_y,
+            &node.child_max_y,
+            &node.child_min_z,
+            &node.child_max_z,
+        ];
+        let mut w = WideNode {
+            planes: [[0.0; 8]; 6],
+            child: [0; 8],
+            count: [0; 8],
+            valid: 0,
+            inner: 0,
+        };
+        for i in 0..8 {
+            let meta = node.child_meta[i];
+            if meta == 0 {
+                continue;
+            }
+            for a in 0..3 {
+                w.planes[2 * a][i] = (p[a] + ext[a] * q[2 * a][i] as f32) - slack[a];
+                w.planes[2 * a + 1][i] = (p[a] + ext[a] * q[2 * a + 1][i] as f32) + slack[a];
+            }
+            w.valid |= 1 << i;
+            if (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24 {
+                let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
+                w.child[i] = node.child_base_idx + below.count_ones();
+                w.inner |= 1 << i;
+            } else {
+                w.child[i] = node.primitive_base_idx + (meta & 0x1f) as u32;
+                w.count[i] = (meta >> 5).count_ones() as u8;
+            }
+        }
+        w
+    }
+}
+
 /// Per-ray constants shared by both paths.
 #[derive(Clone, Copy, Debug)]
 pub struct RayConsts {
     pub o: [f32; 3],
     pub inv: [f32; 3],
-    /// Byte offsets in a node of the near and far plane arrays, per axis.
-    pub near_off: [usize; 3],
-    pub far_off: [usize; 3],
-    /// Sign of the widening of the near and far planes, per axis (±1).
-    pub near_sign: [f32; 3],
-    /// Per axis: the direction is negative (the near plane is the max plane).
-    pub neg: [bool; 3],
+    /// Per axis, the plane row (in [`WideNode::planes`]) the ray enters and leaves by.
+    pub near_row: [usize; 3],
+    pub far_row: [usize; 3],
     pub tmin: f32,
 }
-
-const MIN_OFF: [usize; 3] = [
-    offset_of!(CwBvhNode, child_min_x),
-    offset_of!(CwBvhNode, child_min_y),
-    offset_of!(CwBvhNode, child_min_z),
-];
-const MAX_OFF: [usize; 3] = [
-    offset_of!(CwBvhNode, child_max_x),
-    offset_of!(CwBvhNode, child_max_y),
-    offset_of!(CwBvhNode, child_max_z),
-];
 
 /// 1/d, with a huge finite value for zero components so no slab test meets 0·∞.
 #[inline]
@@ -102,24 +150,14 @@ pub fn robust_inverse(d: f32) -> f32 {
 impl RayConsts {
     pub fn new(origin: glam::Vec3, direction: glam::Vec3, tmin: f32) -> RayConsts {
         let inv = direction.to_array().map(robust_inverse);
-        let mut c = RayConsts {
+        let neg = inv.map(|x| (x < 0.0) as usize);
+        RayConsts {
             o: origin.to_array(),
             inv,
-            near_off: MIN_OFF,
-            far_off: MAX_OFF,
-            near_sign: [-1.0; 3],
-            neg: [false; 3],
+            near_row: [0, 1, 2].map(|a| 2 * a + neg[a]),
+            far_row: [0, 1, 2].map(|a| 2 * a + 1 - neg[a]),
             tmin,
-        };
-        for a in 0..3 {
-            if inv[a] < 0.0 {
-                c.near_off[a] = MAX_OFF[a];
-                c.far_off[a] = MIN_OFF[a];
-                c.near_sign[a] = 1.0;
-                c.neg[a] = true;
-            }
         }
-        c
     }
 }
 
@@ -135,59 +173,26 @@ fn minps(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
 }
 
-/// Per-node decode constants: origin, scale and widening per axis.
-#[inline(always)]
-fn node_consts(node: &CwBvhNode) -> ([f32; 3], [f32; 3], [f32; 3]) {
-    let p = [node.p.x, node.p.y, node.p.z];
-    let ext = node.e.map(|e| f32::from_bits((e as u32) << 23));
-    let slack = [0, 1, 2].map(|a| (p[a].abs() + ext[a] * 256.0) * BOX_SLACK);
-    (p, ext, slack)
-}
-
-/// Bit i set when child slot i is not empty.
-#[inline(always)]
-fn valid_mask(node: &CwBvhNode) -> u32 {
-    let m = u64::from_le_bytes(node.child_meta);
-    // Per byte: high bit set iff the byte is non-zero.
-    let nz = (((m & 0x7f7f_7f7f_7f7f_7f7f) + 0x7f7f_7f7f_7f7f_7f7f) | m) & 0x8080_8080_8080_8080;
-    // Gather the eight high bits into the low byte.
-    ((nz >> 7).wrapping_mul(0x0102_0408_1020_4080) >> 56) as u32
-}
-
 /// The child test; `test` writes each child's entry distance into `near` and returns
 /// the mask of children the ray enters within `[tmin, tmax]`.
 pub trait ChildTest {
     /// # Safety
     /// The CPU must support the implementation's instruction set.
-    unsafe fn test(node: &CwBvhNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32;
+    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32;
 }
 
 pub struct Scalar;
 
 impl ChildTest for Scalar {
     #[inline(always)]
-    unsafe fn test(node: &CwBvhNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
-        let (p, ext, slack) = node_consts(node);
-        let planes = [
-            [&node.child_min_x, &node.child_max_x],
-            [&node.child_min_y, &node.child_max_y],
-            [&node.child_min_z, &node.child_max_z],
-        ];
+    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
         let mut mask = 0;
-        let valid = valid_mask(node);
         for (i, out) in near.iter_mut().enumerate() {
             let mut tn = [0f32; 3];
             let mut tf = [0f32; 3];
             for a in 0..3 {
-                let [lo, hi] = planes[a];
-                let (nq, fq) = if r.neg[a] { (hi, lo) } else { (lo, hi) };
-                let qn = nq[i] as f32;
-                let qf = fq[i] as f32;
-                let sn = slack[a] * r.near_sign[a];
-                let bn = (p[a] + ext[a] * qn) + sn;
-                let bf = (p[a] + ext[a] * qf) - sn;
-                tn[a] = (bn - r.o[a]) * r.inv[a];
-                tf[a] = (bf - r.o[a]) * r.inv[a];
+                tn[a] = (node.planes[r.near_row[a]][i] - r.o[a]) * r.inv[a];
+                tf[a] = (node.planes[r.far_row[a]][i] - r.o[a]) * r.inv[a];
             }
             let n = maxps(maxps(tn[0], tn[1]), tn[2]);
             let f = minps(minps(tf[0], tf[1]), tf[2]);
@@ -196,7 +201,7 @@ impl ChildTest for Scalar {
             *out = n;
             mask |= ((n <= f) as u32) << i;
         }
-        mask & valid
+        mask & node.valid as u32
     }
 }
 
@@ -206,7 +211,7 @@ pub struct Avx2;
 #[cfg(target_arch = "x86_64")]
 impl ChildTest for Avx2 {
     #[inline(always)]
-    unsafe fn test(node: &CwBvhNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
         // SAFETY: the caller guarantees AVX2 (the BVH only takes this path after
         // `is_x86_feature_detected!("avx2")`).
         unsafe { avx2_test(node, r, tmax, near) }
@@ -216,33 +221,19 @@ impl ChildTest for Avx2 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn avx2_test(node: &CwBvhNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+fn avx2_test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
     use std::arch::x86_64::*;
-    let (p, ext, slack) = node_consts(node);
-    let base = node as *const CwBvhNode as *const u8;
-    let load = |off: usize| {
-        // SAFETY: `off` is the offset of one of the node's `[u8; 8]` plane arrays
-        // (offset_of!), so the 8 bytes read lie inside the 80-byte node.
-        let q = unsafe { _mm_loadl_epi64(base.add(off) as *const __m128i) };
-        _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(q))
-    };
-    let sign = _mm256_set1_ps(-0.0);
+    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
+    let row = |k: usize| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) };
     let mut tn = [_mm256_setzero_ps(); 3];
     let mut tf = [_mm256_setzero_ps(); 3];
     for a in 0..3 {
-        let pa = _mm256_set1_ps(p[a]);
-        let ea = _mm256_set1_ps(ext[a]);
-        let sn = _mm256_set1_ps(slack[a] * r.near_sign[a]);
         let oa = _mm256_set1_ps(r.o[a]);
         let ia = _mm256_set1_ps(r.inv[a]);
-        let bn = _mm256_add_ps(
-            _mm256_add_ps(pa, _mm256_mul_ps(ea, load(r.near_off[a]))),
-            sn,
-        );
-        let bf = _mm256_sub_ps(_mm256_add_ps(pa, _mm256_mul_ps(ea, load(r.far_off[a]))), sn);
-        tn[a] = _mm256_mul_ps(_mm256_sub_ps(bn, oa), ia);
-        tf[a] = _mm256_mul_ps(_mm256_sub_ps(bf, oa), ia);
+        tn[a] = _mm256_mul_ps(_mm256_sub_ps(row(r.near_row[a]), oa), ia);
+        tf[a] = _mm256_mul_ps(_mm256_sub_ps(row(r.far_row[a]), oa), ia);
     }
+    let sign = _mm256_set1_ps(-0.0);
     let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
     let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
     let slab = _mm256_set1_ps(SLAB_SLACK);
@@ -253,7 +244,7 @@ fn avx2_test(node: &CwBvhNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) ->
     // SAFETY: `near` is 8 f32s; the unaligned store writes exactly those.
     unsafe { _mm256_storeu_ps(near.as_mut_ptr(), n) };
     let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(n, f)) as u32;
-    hit & valid_mask(node)
+    hit & node.valid as u32
 }
 
 #[cfg(test)]
@@ -261,13 +252,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn valid_mask_marks_non_empty_slots() {
-        let mut n = CwBvhNode::default();
-        assert_eq!(valid_mask(&n), 0);
-        n.child_meta = [0, 1, 0, 0x80, 0xff, 0, 0x20, 0];
-        assert_eq!(valid_mask(&n), 0b0101_1010);
-        n.child_meta = [0xff; 8];
-        assert_eq!(valid_mask(&n), 0xff);
+    fn wide_nodes_are_four_cache_lines() {
+        assert_eq!(std::mem::size_of::<WideNode>(), 256);
+        assert_eq!(std::mem::align_of::<WideNode>(), 64);
     }
 
     #[test]

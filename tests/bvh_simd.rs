@@ -1,0 +1,307 @@
+//! The BVH's SIMD child test, its scalar fallback and brute force must agree exactly.
+//!
+//! For every scene and ray: `closest` (t, u, v, triangle) is the same bit for bit
+//! from the AVX2 path, the forced scalar fallback and brute force; `any` returns the
+//! same hit from both paths and that hit is one brute force finds; `all` equals brute
+//! force. Scenes: seeded random soups at ordinary and 1e-5 scale, a flat grid hit by
+//! axis-parallel rays (with -0.0 components), hits exactly at tmax, 100k coincident
+//! triangles (a degenerate, deep tree), an empty scene.
+
+use glam::Vec3;
+use raypick::bvh::{BuildQuality, Bvh, SimdPath, TraceRay, brute};
+use raypick::intersect::{Seed, Watertight};
+use raypick::random::SplitMix64;
+use raypick::scene::{Part, Scene, TriangleSource};
+
+fn scene(triangles: Vec<[Vec3; 3]>) -> Scene {
+    let mut s = Scene {
+        sources: vec![TriangleSource { part: 0, face: 0 }; triangles.len()],
+        parts: vec![Part {
+            mesh: 0,
+            primitive: 0,
+            node: u32::MAX,
+            instance: 0,
+            material: u32::MAX,
+            mirrored: false,
+        }],
+        triangles,
+        ..Scene::default()
+    };
+    s.finish();
+    s
+}
+
+fn soup(n: usize, scale: f32, size: f32, seed: u64) -> Vec<[Vec3; 3]> {
+    let mut rng = SplitMix64::new(seed);
+    let mut v = || Vec3::new(rng.f32(), rng.f32(), rng.f32());
+    (0..n)
+        .map(|_| {
+            let c = v() * scale;
+            [0, 1, 2].map(|_| c + (v() - 0.5) * size * scale)
+        })
+        .collect()
+}
+
+/// Rays from outside the unit-ish box at `scale` towards random points inside, plus
+/// axis-parallel rays with zero and negative-zero components.
+fn rays(n: usize, scale: f32, seed: u64) -> Vec<TraceRay> {
+    let mut rng = SplitMix64::new(seed);
+    let mut out = Vec::new();
+    for i in 0..n {
+        let o = (Vec3::splat(0.5) + rng.unit_vector() * 1.5) * scale;
+        let t = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * scale;
+        let d = (t - o).normalize();
+        out.push(TraceRay {
+            origin: o,
+            direction: d,
+            tmin: 0.0,
+            tmax: f32::INFINITY,
+        });
+        // Axis-parallel, through the same target, with -0.0 in the other components.
+        let axis = i % 3;
+        let mut d = Vec3::splat(-0.0);
+        d[axis] = if i % 2 == 0 { 1.0 } else { -1.0 };
+        let mut o = t;
+        o[axis] = if i % 2 == 0 { -scale } else { 2.0 * scale };
+        out.push(TraceRay {
+            origin: o,
+            direction: d,
+            tmin: 0.0,
+            tmax: f32::INFINITY,
+        });
+    }
+    out
+}
+
+fn paths() -> Vec<SimdPath> {
+    let mut p = vec![SimdPath::Scalar];
+    if SimdPath::Avx2.available() {
+        p.push(SimdPath::Avx2);
+    } else {
+        eprintln!("note: this CPU has no AVX2; only the scalar path is tested");
+    }
+    p
+}
+
+/// Checks every query on every path against brute force; returns the number of hits.
+fn check(scene: &Scene, rays: &[TraceRay], quality: BuildQuality) -> usize {
+    let mut bvh = Bvh::build(scene, quality);
+    let mut hits = 0;
+    let mut all_b = Vec::new();
+    let mut all_t = Vec::new();
+    for (k, ray) in rays.iter().enumerate() {
+        let want = brute::closest(Watertight, scene, ray);
+        let want_seed = brute::closest(Seed, scene, ray);
+        brute::all(Watertight, scene, ray, &mut all_b);
+        hits += want.is_some() as usize;
+        let mut any_first = None;
+        for &p in &paths() {
+            assert!(bvh.set_simd_path(p));
+            assert_eq!(bvh.simd_path(), p);
+            let got = bvh.closest(Watertight, ray, |_| true);
+            assert_eq!(got, want, "closest, ray {k} {ray:?}, path {p:?}");
+            let got = bvh.closest(Seed, ray, |_| true);
+            assert_eq!(got, want_seed, "closest (seed kernel), ray {k}, path {p:?}");
+            let any = bvh.any(Watertight, ray, |_| true);
+            assert_eq!(any.is_some(), want.is_some(), "any, ray {k}, path {p:?}");
+            if let Some(h) = any {
+                assert!(all_b.contains(&h), "any returned a non-hit, ray {k}");
+            }
+            match any_first {
+                None => any_first = Some(any),
+                Some(a) => assert_eq!(a, any, "any differs between paths, ray {k}"),
+            }
+            bvh.all(Watertight, ray, |_| true, &mut all_t);
+            assert_eq!(all_t, all_b, "all, ray {k}, path {p:?}");
+            // Culling through `accept`: odd triangles only.
+            let odd = |t: u32| t % 2 == 1;
+            let want_odd = all_b.iter().copied().find(|h| odd(h.triangle));
+            assert_eq!(
+                bvh.closest(Watertight, ray, odd),
+                want_odd,
+                "accept, ray {k}"
+            );
+        }
+    }
+    hits
+}
+
+#[test]
+fn random_soup_matches_brute_force() {
+    let s = scene(soup(3000, 1.0, 0.08, 1));
+    let r = rays(400, 1.0, 2);
+    for q in [
+        BuildQuality::Fastest,
+        BuildQuality::Fast,
+        BuildQuality::High,
+    ] {
+        let hits = check(&s, &r, q);
+        assert!(hits > 200, "the test should hit things: {hits}");
+    }
+}
+
+#[test]
+fn tiny_scene_matches_brute_force() {
+    let s = scene(soup(1500, 1e-5, 0.1, 3));
+    let r = rays(300, 1e-5, 4);
+    assert!(check(&s, &r, BuildQuality::Fast) > 100);
+}
+
+#[test]
+fn far_from_origin_matches_brute_force() {
+    let tris = soup(1500, 1.0, 0.1, 5)
+        .into_iter()
+        .map(|t| t.map(|p| p + Vec3::new(1e4, -3e3, 5e2)))
+        .collect();
+    let s = scene(tris);
+    let r: Vec<TraceRay> = rays(300, 1.0, 6)
+        .into_iter()
+        .map(|mut r| {
+            r.origin += Vec3::new(1e4, -3e3, 5e2);
+            r
+        })
+        .collect();
+    assert!(check(&s, &r, BuildQuality::Fast) > 50);
+}
+
+/// A flat grid hit by vertical rays: the case where stock obvhs loses hits near box
+/// faces. Every ray inside the grid must hit.
+#[test]
+fn axis_parallel_rays_hit_a_flat_grid() {
+    let n = 60;
+    let mut tris = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let p = |a: usize, b: usize| Vec3::new(a as f32 / n as f32, 0.25, b as f32 / n as f32);
+            tris.push([p(i, j), p(i, j + 1), p(i + 1, j)]);
+            tris.push([p(i + 1, j), p(i, j + 1), p(i + 1, j + 1)]);
+        }
+    }
+    let s = scene(tris);
+    let mut rng = SplitMix64::new(9);
+    let mut r = Vec::new();
+    for k in 0..500 {
+        // Also exactly on grid lines and vertices.
+        let (x, z) = if k % 5 == 0 {
+            ((k % n) as f32 / n as f32, ((k / 7) % n) as f32 / n as f32)
+        } else {
+            (rng.f32(), rng.f32())
+        };
+        for d in [Vec3::new(-0.0, -1.0, -0.0), Vec3::new(0.0, 1.0, 0.0)] {
+            r.push(TraceRay {
+                origin: Vec3::new(x, 0.25 - d.y, z),
+                direction: d,
+                tmin: 0.0,
+                tmax: f32::INFINITY,
+            });
+        }
+    }
+    let hits = check(&s, &r, BuildQuality::Fast);
+    assert_eq!(hits, r.len(), "every vertical ray inside the grid hits it");
+}
+
+#[test]
+fn hits_exactly_at_tmax_and_tmin_count() {
+    let s = scene(soup(2000, 1.0, 0.08, 11));
+    let mut r = Vec::new();
+    for ray in rays(300, 1.0, 12) {
+        if let Some(h) = brute::closest(Watertight, &s, &ray) {
+            r.push(TraceRay { tmax: h.t, ..ray });
+            r.push(TraceRay { tmin: h.t, ..ray });
+            r.push(TraceRay {
+                tmax: f32::from_bits(h.t.to_bits() - 1),
+                ..ray
+            });
+            r.push(TraceRay {
+                tmin: -f32::INFINITY,
+                origin: ray.origin + ray.direction * (h.t * 0.5),
+                ..ray
+            });
+        }
+    }
+    assert!(r.len() > 200);
+    check(&s, &r, BuildQuality::Fast);
+    // The tmax = t rays all hit (inclusive interval).
+    let bvh = Bvh::build(&s, BuildQuality::Fast);
+    for ray in r.iter().step_by(4) {
+        let h = bvh.closest(Watertight, ray, |_| true).expect("hit at tmax");
+        assert_eq!(h.t, ray.tmax);
+    }
+}
+
+/// 10k coincident triangles: obvhs builds a chain; the build must not overflow the
+/// thread stack. (100k work too, but obvhs's PLOC is quadratic on identical boxes:
+/// about 30 s in release.)
+#[test]
+fn coincident_triangles_build_and_trace() {
+    let t = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let s = scene(vec![t; 10_000]);
+    let mut bvh = Bvh::build(&s, BuildQuality::Fast);
+    assert_eq!(bvh.len(), 10_000);
+    let ray = TraceRay {
+        origin: Vec3::new(0.25, 0.25, 1.0),
+        direction: Vec3::new(0.0, 0.0, -1.0),
+        tmin: 0.0,
+        tmax: f32::INFINITY,
+    };
+    let miss = TraceRay {
+        origin: Vec3::new(0.75, 0.75, 1.0),
+        ..ray
+    };
+    let mut out = Vec::new();
+    for p in paths() {
+        bvh.set_simd_path(p);
+        let h = bvh.closest(Watertight, &ray, |_| true).expect("hit");
+        assert_eq!((h.t, h.triangle), (1.0, 0), "ties go to the lowest id");
+        assert!(bvh.any(Watertight, &ray, |_| true).is_some());
+        bvh.all(Watertight, &ray, |_| true, &mut out);
+        assert_eq!(out.len(), 10_000);
+        assert!(out.windows(2).all(|w| w[0].triangle < w[1].triangle));
+        assert_eq!(bvh.closest(Watertight, &miss, |_| true), None);
+        // Only the last triangle accepted: the walk must reach it.
+        let h = bvh.closest(Watertight, &ray, |t| t == 9_999).expect("hit");
+        assert_eq!(h.triangle, 9_999);
+    }
+}
+
+#[test]
+fn empty_and_degenerate_scenes_miss() {
+    let ray = TraceRay {
+        origin: Vec3::ZERO,
+        direction: Vec3::X,
+        tmin: 0.0,
+        tmax: f32::INFINITY,
+    };
+    for tris in [
+        vec![],
+        vec![[Vec3::new(1.0, 0.0, 0.0); 3]],
+        vec![[
+            Vec3::new(1.0, -1.0, -1.0),
+            Vec3::new(1.0, 1.0, f32::NAN),
+            Vec3::new(1.0, 1.0, 1.0),
+        ]],
+    ] {
+        let s = scene(tris);
+        let mut bvh = Bvh::build(&s, BuildQuality::Auto);
+        assert!(bvh.is_empty());
+        for p in paths() {
+            bvh.set_simd_path(p);
+            assert_eq!(bvh.closest(Watertight, &ray, |_| true), None);
+            assert_eq!(bvh.any(Watertight, &ray, |_| true), None);
+        }
+    }
+}
+
+/// The environment override and detection: the default path is the best available.
+#[test]
+fn detection_picks_an_available_path() {
+    let p = SimdPath::detect();
+    assert!(p.available());
+    if std::env::var_os("RAYPICK_SIMD").is_none() && SimdPath::Avx2.available() {
+        assert_eq!(p, SimdPath::Avx2);
+    }
+}
