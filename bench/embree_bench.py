@@ -2,8 +2,9 @@
 
 usage: embree_bench.py MESH.obj RAYS.csv QUERY(closest|any) REPEAT THREADS
 
-Prints one JSON line: build_s (scene commit + the lazy BVH build that embreex
-defers to the first query, timed on one ray), trace_s (median), trace_min_s,
+Prints one JSON line: setup_s (embreex scene and mesh set-up, copying the
+arrays), build_s (the lazy BVH build that embreex defers to the first query,
+timed on one ray), trace_s (median), trace_min_s,
 trace_max_s, mrays_per_s, hits. Rays are split into THREADS contiguous slices and
 traced by Python threads (embreex releases the GIL inside run() if it can; the
 script measures whatever the binding does). Reading the files is not timed.
@@ -35,6 +36,8 @@ def main():
     t = time.perf_counter()
     scene = rtcs.EmbreeScene()
     TriangleMesh(scene, mesh.vertices.astype(np.float32), mesh.faces.astype(np.int32))
+    setup_s = time.perf_counter() - t
+    t = time.perf_counter()
     scene.run(o[:1], d[:1], query="INTERSECT")  # forces the lazy BVH build
     build_s = time.perf_counter() - t
     q = "INTERSECT" if query == "closest" else "OCCLUDED"
@@ -64,7 +67,7 @@ def main():
     cpus.sort()
     med = times[len(times) // 2]
     print(json.dumps({"triangles": int(len(mesh.faces)), "rays": n, "threads": threads,
-                      "query": query, "build_s": build_s, "trace_s": med,
+                      "query": query, "build_s": build_s, "setup_s": setup_s, "trace_s": med,
                       "trace_min_s": times[0], "trace_max_s": times[-1],
                       "mrays_per_s": n / med / 1e6, "trace_cpu_s": cpus[len(cpus) // 2], "hits": hits}))
 

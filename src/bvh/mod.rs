@@ -48,11 +48,15 @@ pub enum BuildQuality {
 impl BuildQuality {
     /// Resolves `Auto` for an expected number of rays and triangles.
     pub fn resolve(self, rays: Option<u64>, triangles: usize) -> BuildQuality {
+        // Measured (BENCHMARKS.md, bench/run.sh): on the benchmark scenes the
+        // `fastest` tree traces within a few percent of `fast` (camera and random
+        // rays, spheres, terrain, soup) and builds 15-30% sooner, so it wins unless
+        // the rays outnumber the triangles several times; without a ray count (a
+        // pipe) `fast` is the safe middle.
         match (self, rays) {
-            (BuildQuality::Auto, Some(n)) if n < 1000 || n < (triangles as u64) / 64 => {
+            (BuildQuality::Auto, Some(n)) if n < (triangles as u64).saturating_mul(4) => {
                 BuildQuality::Fastest
             }
-            (BuildQuality::Auto, Some(n)) if n < (triangles as u64) * 4 => BuildQuality::Fast,
             (BuildQuality::Auto, _) => BuildQuality::Fast,
             (q, _) => q,
         }

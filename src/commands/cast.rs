@@ -1,8 +1,9 @@
 //! `raypick cast`: rays in, hit records out, streamed.
 //!
 //! The pipeline reads a chunk of rays (parsed in parallel), traces and formats the
-//! chunk in parallel, then writes its bytes in input order. Memory holds one chunk
-//! of rays and one chunk of output, whatever the number of rays; output bytes do not
+//! chunk in parallel while the next chunk is read, then writes its bytes in input
+//! order. Memory holds two chunks of rays (the one traced, the one read ahead) and
+//! one chunk of output, whatever the number of rays; output bytes do not
 //! depend on the number of threads. `pick` runs the same pipeline on pixel rays.
 
 use super::{Loaded, Output, StageTimes};
@@ -39,7 +40,16 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     let q = &args.query;
     let defaults = ray_defaults(q)?;
     let mut source = crate::rays::open(args.rays.as_deref(), args.input_format, defaults)?;
-    let loaded = Loaded::load(&args.mesh, common, q.build, None)?;
+    // The number of rays, estimated from the file size (a ray line is 40-100 bytes),
+    // picks the build quality: a handful of rays gets the fastest build.
+    let expected_rays = args
+        .rays
+        .as_deref()
+        .filter(|p| *p != std::path::Path::new("-"))
+        .and_then(|p| std::fs::metadata(p).ok())
+        .filter(|m| m.is_file())
+        .map(|m| m.len() / 40 + 1);
+    let loaded = Loaded::load(&args.mesh, common, q.build, expected_rays)?;
     let mut out = Output::open(q.output.as_deref())?;
     let format = output_format(q);
     let mut schema = schema_for(q, &loaded.scene)?;
@@ -142,15 +152,8 @@ pub fn pipeline(
     let mut bytes = Vec::new();
     format.begin(&mut bytes);
     out.write(&bytes)?;
-    let mut first = true;
+    let name = source.name().to_string();
     loop {
-        if !first {
-            chunk.clear();
-            let t = Instant::now();
-            more = source.next_chunk(CHUNK, &mut chunk)?;
-            times.read += t.elapsed().as_secs_f64();
-        }
-        first = false;
         if !more || chunk.is_empty() {
             break;
         }
@@ -164,18 +167,43 @@ pub fn pipeline(
             for r in todo.iter().filter(|r| r.ray.is_err()) {
                 eprintln!(
                     "raypick: warning: {}:{}: skipped: {}",
-                    source.name(),
+                    name,
                     r.line,
                     r.ray.as_ref().unwrap_err()
                 );
             }
         }
-        let t = Instant::now();
-        let pieces: Vec<(Vec<u8>, u64, Counts)> = todo
-            .par_chunks(1024)
-            .map(|piece| trace_piece(tracer, piece, schema, opts, format))
-            .collect();
-        times.trace += t.elapsed().as_secs_f64();
+        // Read (and parse) the next chunk while this one is traced and formatted:
+        // the line splitting is sequential, so overlapping it keeps both cores busy.
+        // Its errors are reported only after this chunk is written, as before.
+        let mut next: Vec<InputRay> = Vec::with_capacity(CHUNK);
+        let (pieces, (next_more, read_s), trace_s) = {
+            let read_ahead = stop.is_none();
+            let src = &mut *source;
+            let next = &mut next;
+            let ((pieces, trace_s), read) = rayon::join(
+                || {
+                    let t = Instant::now();
+                    let p: Vec<(Vec<u8>, u64, Counts)> = todo
+                        .par_chunks(1024)
+                        .map(|piece| trace_piece(tracer, piece, schema, opts, format))
+                        .collect();
+                    (p, t.elapsed().as_secs_f64())
+                },
+                || {
+                    let t = Instant::now();
+                    let r = if read_ahead {
+                        src.next_chunk(CHUNK, next)
+                    } else {
+                        Ok(false)
+                    };
+                    (r, t.elapsed().as_secs_f64())
+                },
+            );
+            (pieces, read, trace_s)
+        };
+        times.trace += trace_s;
+        times.read += read_s;
         let t = Instant::now();
         for (mut piece, n, c) in pieces {
             if opts.format == OutputFormat::Json && records > 0 && n > 0 {
@@ -194,11 +222,13 @@ pub fn pipeline(
         if let Some(i) = stop {
             let bad = &chunk[i];
             return Err(Error::Ray {
-                source_name: source.name().to_string(),
+                source_name: name,
                 line: bad.line,
                 message: bad.ray.as_ref().unwrap_err().clone(),
             });
         }
+        more = next_more?;
+        chunk = next;
     }
     bytes.clear();
     format.end(records, &mut bytes);

@@ -28,6 +28,8 @@ pub struct CsvSource {
     columns: Option<Columns>,
     index: u64,
     buf: Vec<u8>,
+    /// The current chunk's lines, back to back (reused between chunks).
+    text: Vec<u8>,
     pending: Option<(u64, String)>,
 }
 
@@ -39,6 +41,7 @@ impl CsvSource {
             columns: None,
             index: 0,
             buf: Vec::new(),
+            text: Vec::new(),
             pending: None,
         }
     }
@@ -111,9 +114,14 @@ impl RaySource for CsvSource {
                 return Ok(false);
             }
         }
-        let mut lines: Vec<(u64, u64, String)> = Vec::with_capacity(max.min(1 << 16));
-        if let Some((line, text)) = self.pending.take() {
-            lines.push((self.index, line, text));
+        // The chunk's lines go into one buffer (no allocation per line); the
+        // parsing of each line then runs in parallel over slices of it.
+        let mut text = std::mem::take(&mut self.text);
+        text.clear();
+        let mut lines: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
+        if let Some((line, t)) = self.pending.take() {
+            text.extend_from_slice(t.as_bytes());
+            lines.push((self.index, line, 0, text.len()));
             self.index += 1;
         }
         while lines.len() < max {
@@ -124,19 +132,32 @@ impl RaySource for CsvSource {
             if t.is_empty() || t.starts_with(b"#") {
                 continue;
             }
-            lines.push((self.index, line, String::from_utf8_lossy(t).into_owned()));
+            let start = text.len();
+            text.extend_from_slice(t);
+            lines.push((self.index, line, start, text.len()));
             self.index += 1;
         }
         if lines.is_empty() {
+            self.text = text;
             return Ok(false);
         }
         let cols = self.columns.as_ref().expect("header read");
         let defaults = &self.defaults;
+        let bytes = &text[..];
         out.par_extend(
             lines
-                .into_par_iter()
-                .map(|(index, line, text)| parse_line(index, line, &text, cols, defaults)),
+                .par_iter()
+                .with_min_len(512)
+                .map(|&(index, line, a, b)| {
+                    let raw = &bytes[a..b];
+                    let t = match std::str::from_utf8(raw) {
+                        Ok(t) => std::borrow::Cow::Borrowed(t),
+                        Err(_) => String::from_utf8_lossy(raw),
+                    };
+                    parse_line(index, line, &t, cols, defaults)
+                }),
         );
+        self.text = text;
         Ok(true)
     }
 
@@ -152,7 +173,30 @@ fn parse_line(
     cols: &Columns,
     defaults: &RayDefaults,
 ) -> InputRay {
-    let cells = split(text);
+    // Lines without quotes (nearly all) split on commas in place; the cells are the
+    // same as `split` gives (trimmed), without an allocation per cell.
+    let owned;
+    let mut inline: [&str; 16] = [""; 16];
+    let mut heap: Vec<&str> = Vec::new();
+    let cells: &[&str] = if text.contains('"') {
+        owned = split(text);
+        heap.extend(owned.iter().map(String::as_str));
+        &heap
+    } else {
+        let mut n = 0;
+        for c in text.split(',') {
+            if n < inline.len() {
+                inline[n] = c.trim();
+            } else {
+                if heap.is_empty() {
+                    heap.extend_from_slice(&inline);
+                }
+                heap.push(c.trim());
+            }
+            n += 1;
+        }
+        if heap.is_empty() { &inline[..n] } else { &heap }
+    };
     let mut id = None;
     let ray = (|| {
         if cols.headerless && cells.len() != 6 && cells.len() != 8 {
@@ -173,14 +217,14 @@ fn parse_line(
             let cell = cells
                 .get(*col)
                 .ok_or_else(|| format!("missing {} (column {})", names[k], col + 1))?;
-            v[k] = parse_number(cell)
-                .ok_or_else(|| format!("{} is not a number: {:?}", names[k], cell))?;
+            v[k] =
+                number(cell).ok_or_else(|| format!("{} is not a number: {:?}", names[k], cell))?;
         }
         let opt = |col: Option<usize>, name: &str| -> Result<Option<f64>, String> {
             match col.and_then(|c| cells.get(c)) {
                 None => Ok(None),
                 Some(c) if c.trim().is_empty() => Ok(None),
-                Some(c) => parse_number(c)
+                Some(c) => number(c)
                     .map(Some)
                     .ok_or_else(|| format!("{name} is not a number: {c:?}")),
             }
@@ -195,6 +239,18 @@ fn parse_line(
         id,
         pixel: None,
         ray,
+    }
+}
+
+/// [`parse_number`] without its allocation in the common case: whatever Rust's
+/// float parser accepts it reads the same way (plain decimals and exponents,
+/// `inf`, `infinity`, `nan` in any case, with a sign); anything else goes to
+/// `parse_number`.
+#[inline]
+fn number(s: &str) -> Option<f64> {
+    match s.trim().parse::<f64>() {
+        Ok(x) => Some(x),
+        Err(_) => parse_number(s),
     }
 }
 
@@ -237,6 +293,47 @@ mod tests {
             vec!["1", "2", "a,b", "x\"y"]
         );
         assert_eq!(split(""), vec![""]);
+    }
+
+    #[test]
+    fn fast_and_quoted_splits_parse_alike() {
+        let d = RayDefaults::default();
+        let cols = Columns {
+            o: [0, 1, 2],
+            d: [3, 4, 5],
+            tmin: Some(6),
+            tmax: Some(7),
+            id: Some(20),
+            headerless: false,
+        };
+        let plain = "1, 2 ,3,0,0,-1,0.5,INF,a,b,c,d,e,f,g,h,i,j,k,l,id7";
+        let quoted = "\"1\", 2 ,3,0,0,-1,0.5,INF,a,b,c,d,e,f,g,h,i,j,k,l,\"id7\"";
+        let a = parse_line(0, 2, plain, &cols, &d);
+        let b = parse_line(0, 2, quoted, &cols, &d);
+        assert_eq!(a, b);
+        let r = a.ray.unwrap();
+        assert_eq!((r.tmin, r.tmax), (0.5, f32::INFINITY));
+        assert_eq!(a.id.unwrap().as_text(), "id7");
+        for cell in [
+            "-inf",
+            "+Infinity",
+            "nan",
+            "-NaN",
+            "1e3",
+            " 2.5 ",
+            "x",
+            "",
+            "1_0",
+        ] {
+            let line = format!("0,0,{cell},0,0,1");
+            let r = parse_line(0, 1, &line, &cols, &d).ray;
+            assert_eq!(r.is_ok(), cell == "1e3" || cell == " 2.5 ", "{line}: {r:?}");
+            let (x, y) = (number(cell), parse_number(cell));
+            assert_eq!(x.map(|v| v.is_nan()), y.map(|v| v.is_nan()), "{cell}");
+            if x.is_some_and(|v| !v.is_nan()) {
+                assert_eq!(x, y, "{cell}");
+            }
+        }
     }
 
     #[test]
