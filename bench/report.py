@@ -84,6 +84,12 @@ for name, q in cases:
              f"{fmt(rp, 2)} | {fmt(em, 2)} | {ratio(med(rp), med(em))} |")
 L.append("")
 
+if sel("simd|avx2"):
+    av, sc = vals("simd|avx2", "mrays_per_s"), vals("simd|scalar", "mrays_per_s")
+    L.append(f"Child-test implementation (largest sphere, camera rays, closest, same binary; "
+             f"`RAYPICK_SIMD=scalar` forces the portable fallback): AVX2 {fmt(av, 2)} Mrays/s, "
+             f"scalar {fmt(sc, 2)} Mrays/s, AVX2 / scalar {ratio(med(av), med(sc))}.\n")
+
 # ---- build
 L.append("## BVH build time\n")
 L.append("Seconds, lower is better. raypick: obvhs PLOC build + conversion to raypick's node "

@@ -109,6 +109,14 @@ for c in "${CASES[@]}"; do
   done
 done
 
+# ---- the SIMD child test against the forced scalar fallback (same binary) -------
+for round in $(seq "$ROUNDS"); do
+  for simd in avx2 scalar; do
+    line=$(RAYPICK_SIMD=$simd "$R" bench "sphere$SPHERE_BIG.obj" --rays "cam_sphere$CAM.csv" --repeat "$REPEAT" -q | tail -n 1)
+    emit "simd|$simd" "$line"
+  done
+done
+
 # ---- build time by quality (1.3M sphere) and a pick ---------------------------
 for round in $(seq "$ROUNDS"); do
   for b in fastest fast medium; do
