@@ -65,7 +65,14 @@ impl BuildQuality {
     fn params(self) -> obvhs::BvhBuildParams {
         use obvhs::BvhBuildParams as P;
         match self {
-            BuildQuality::Fastest => P::fastest_build(),
+            // obvhs's fastest preset with 8-triangle leaves allowed in the binary
+            // tree (the CwBvh conversion still packs at most 3 per leaf): fewer,
+            // fuller nodes, the same build work.
+            BuildQuality::Fastest => P {
+                max_prims_per_leaf: 8,
+                collapse_traversal_cost: 3.0,
+                ..P::fastest_build()
+            },
             BuildQuality::Fast | BuildQuality::Auto => P::fast_build(),
             BuildQuality::Medium => P::medium_build(),
             // pre-splitting puts a triangle in several leaves; `all` dedupes anyway.
