@@ -94,7 +94,8 @@ if sel("simd|avx2"):
 L.append("## BVH build time\n")
 L.append("Seconds, lower is better. raypick: obvhs PLOC build + conversion to raypick's node "
          "layout (`build_s`); Embree: the lazy BVH build embreex does on the first query, "
-         "timed on one ray (plus scene/mesh set-up). Target: ≤ 1.5× Embree.\n")
+         "timed on one ray (embreex's scene and mesh set-up, which copies the arrays, is "
+         "not counted). Target: ≤ 1.5× Embree.\n")
 L.append("| scene | raypick build (quality chosen by `auto` for the bench rays) | Embree build | ratio |")
 L.append("|---|---|---|---|")
 for name, q in cases:
@@ -167,6 +168,16 @@ if st:
         n = int(t.split("|")[1]); w = med(vals(t, "wall_s"))
         L.append(f"| {n} | {med(vals(t, 'rss_kb')) / 1024:.0f} | {w:.2f} | {n / w / 1e6:.2f} |")
     L.append("")
+    if len(st) >= 2:
+        small, big = med(vals(st[0], "rss_kb")), med(vals(st[-1], "rss_kb"))
+        verdict = "met" if big <= small * 1.05 else "NOT met"
+        L.append(f"Check: {st[-1].split('|')[1]} rays peak at {big / 1024:.0f} MB, "
+                 f"{st[0].split('|')[1]} rays at {small / 1024:.0f} MB "
+                 f"({big / small:.2f}×; target: no more, 5% slack for allocator noise): {verdict}.\n")
+
+notes = os.path.join(os.path.dirname(os.path.abspath(__file__)), "notes.md")
+if os.path.exists(notes):
+    L.append(open(notes).read())
 
 open(a.out, "w").write("\n".join(L) + "\n")
 print("\n".join(L))

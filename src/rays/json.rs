@@ -90,6 +90,8 @@ pub struct JsonlSource {
     defaults: RayDefaults,
     index: u64,
     buf: Vec<u8>,
+    /// The current chunk's lines, back to back (reused between chunks).
+    text: Vec<u8>,
 }
 
 impl JsonlSource {
@@ -99,13 +101,18 @@ impl JsonlSource {
             defaults,
             index: 0,
             buf: Vec::new(),
+            text: Vec::new(),
         }
     }
 }
 
 impl RaySource for JsonlSource {
     fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
-        let mut lines: Vec<(u64, u64, String)> = Vec::with_capacity(max.min(1 << 16));
+        // The chunk's lines go into one buffer (no allocation per line); each line
+        // is then parsed in parallel from a slice of it.
+        let mut text = std::mem::take(&mut self.text);
+        text.clear();
+        let mut lines: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
         while lines.len() < max {
             let Some(line) = self.reader.next_line(&mut self.buf)? else {
                 break;
@@ -114,18 +121,26 @@ impl RaySource for JsonlSource {
             if t.is_empty() {
                 continue;
             }
-            lines.push((self.index, line, String::from_utf8_lossy(t).into_owned()));
+            let start = text.len();
+            text.extend_from_slice(t);
+            lines.push((self.index, line, start, text.len()));
             self.index += 1;
         }
         if lines.is_empty() {
+            self.text = text;
             return Ok(false);
         }
         let defaults = &self.defaults;
-        out.par_extend(
-            lines
-                .into_par_iter()
-                .map(|(i, l, t)| parse_object(i, l, &t, defaults)),
-        );
+        let bytes = &text[..];
+        out.par_extend(lines.par_iter().with_min_len(512).map(|&(i, l, a, b)| {
+            let raw = &bytes[a..b];
+            let t = match std::str::from_utf8(raw) {
+                Ok(t) => std::borrow::Cow::Borrowed(t),
+                Err(_) => String::from_utf8_lossy(raw),
+            };
+            parse_object(i, l, &t, defaults)
+        }));
+        self.text = text;
         Ok(true)
     }
 
