@@ -9,7 +9,8 @@
 #
 # Environment: BENCH_DATA (scratch directory, default target/bench-data),
 # BENCH_VENV (Python venv for embreex/trimesh/numpy, default target/bench-venv;
-# created with pip if missing), CARGO_TARGET_DIR, ROUNDS, REPEAT.
+# created with pip if missing), BENCH_OUT (the report, default BENCHMARKS.md at the
+# repository root), CARGO_TARGET_DIR, ROUNDS, REPEAT.
 # CI does not run this; no test depends on timings.
 set -euo pipefail
 
@@ -28,6 +29,7 @@ export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target}
 DATA=${BENCH_DATA:-$CARGO_TARGET_DIR/bench-data}
 VENV=${BENCH_VENV:-$CARGO_TARGET_DIR/bench-venv}
 OUT=$DATA/results.jsonl
+REPORT=${BENCH_OUT:-$ROOT/BENCHMARKS.md}
 mkdir -p "$DATA"
 : > "$OUT"
 
@@ -168,7 +170,7 @@ done
 # ---- report ---------------------------------------------------------------------
 EMBREE_VERSION=""
 [ -n "$PY" ] && EMBREE_VERSION=$("$PY" -c 'import importlib.metadata as m; print("embreex", m.version("embreex"), "trimesh", m.version("trimesh"), "numpy", m.version("numpy"))' 2>/dev/null || true)
-python3 "$ROOT/bench/report.py" "$OUT" "$ROOT/BENCHMARKS.md" \
+python3 "$ROOT/bench/report.py" "$OUT" "$REPORT" \
   --quick $QUICK --rounds "$ROUNDS" --repeat "$REPEAT" \
   --raypick "$("$R" --version)" --rustc "$(rustc --version)" --embree "$EMBREE_VERSION"
-log "wrote $ROOT/BENCHMARKS.md"
+log "wrote $REPORT (raw figures: $OUT)"
