@@ -49,7 +49,20 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         .and_then(|p| std::fs::metadata(p).ok())
         .filter(|m| m.is_file())
         .map(|m| m.len() / 40 + 1);
-    let loaded = Loaded::load(&args.mesh, common, q.build, expected_rays)?;
+    // While the mesh loads (mostly one core), the other core reads the first chunks
+    // of rays; they are handed to the pipeline first. A mesh error still wins over a
+    // ray-file error, and chunks read before a ray-file error are traced and written
+    // before it is reported, as without the read-ahead.
+    let loading = std::sync::atomic::AtomicBool::new(true);
+    let (loaded, mut early) = rayon::join(
+        || {
+            let l = Loaded::load(&args.mesh, common, q.build, expected_rays);
+            loading.store(false, std::sync::atomic::Ordering::Relaxed);
+            l
+        },
+        || EarlyChunks::read(source.as_mut(), &loading),
+    );
+    let loaded = loaded?;
     let mut out = Output::open(q.output.as_deref())?;
     let format = output_format(q);
     let mut schema = schema_for(q, &loaded.scene)?;
@@ -64,9 +77,11 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     tracer.kernel = q.kernel;
     tracer.cull = q.cull;
     let mut times = loaded.times;
+    times.read += early.read_s;
+    early.inner = Some(source.as_mut());
     let counts = pipeline(
         &tracer,
-        source.as_mut(),
+        &mut early,
         &mut schema,
         &opts,
         &mut out,
@@ -79,6 +94,79 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         eprintln!("{}", times.json(&counts));
     }
     Ok(())
+}
+
+/// The chunks read while the mesh loads, then the rest of the source.
+struct EarlyChunks<'a> {
+    chunks: std::collections::VecDeque<Vec<InputRay>>,
+    /// A fatal reading error met during the read-ahead, reported after its chunks.
+    error: Option<Error>,
+    /// The input ended during the read-ahead.
+    ended: bool,
+    inner: Option<&'a mut dyn RaySource>,
+    name: String,
+    read_s: f64,
+}
+
+impl<'a> EarlyChunks<'a> {
+    /// At most this many chunks are read ahead (memory stays bounded).
+    const MAX: usize = 8;
+
+    fn read(source: &mut dyn RaySource, loading: &std::sync::atomic::AtomicBool) -> Self {
+        let t = Instant::now();
+        let mut e = EarlyChunks {
+            chunks: Default::default(),
+            error: None,
+            ended: false,
+            inner: None,
+            name: source.name().to_string(),
+            read_s: 0.0,
+        };
+        while e.chunks.len() < Self::MAX && loading.load(std::sync::atomic::Ordering::Relaxed) {
+            let mut c = Vec::with_capacity(CHUNK);
+            match source.next_chunk(CHUNK, &mut c) {
+                Ok(true) => e.chunks.push_back(c),
+                Ok(false) => {
+                    e.ended = true;
+                    break;
+                }
+                Err(err) => {
+                    e.error = Some(err);
+                    break;
+                }
+            }
+        }
+        e.read_s = t.elapsed().as_secs_f64();
+        e
+    }
+}
+
+impl RaySource for EarlyChunks<'_> {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+        debug_assert_eq!(max, CHUNK, "read-ahead chunks have the pipeline's size");
+        if let Some(c) = self.chunks.pop_front() {
+            if out.is_empty() {
+                *out = c;
+            } else {
+                out.extend(c);
+            }
+            return Ok(true);
+        }
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        if self.ended {
+            return Ok(false);
+        }
+        match self.inner.as_mut() {
+            Some(s) => s.next_chunk(max, out),
+            None => Ok(false),
+        }
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
 }
 
 /// `--tmin/--tmax/--line` as ray defaults.
