@@ -17,9 +17,12 @@
 
 use crate::intersect::{Kernel, TriangleHit};
 use crate::scene::Scene;
-use glam::{Vec3, Vec3A};
+pub mod node;
+
+use glam::Vec3;
+pub use node::SimdPath;
+use node::{ChildTest, RayConsts, WideNode};
 use obvhs::aabb::Aabb;
-use obvhs::cwbvh::node::CwBvhNode;
 
 /// A hit as the BVH reports it: triangle id plus the kernel's answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,11 +48,15 @@ pub enum BuildQuality {
 impl BuildQuality {
     /// Resolves `Auto` for an expected number of rays and triangles.
     pub fn resolve(self, rays: Option<u64>, triangles: usize) -> BuildQuality {
+        // Measured (BENCHMARKS.md, bench/run.sh): on the benchmark scenes the
+        // `fastest` tree traces within a few percent of `fast` (camera and random
+        // rays, spheres, terrain, soup) and builds 15-30% sooner, so it wins unless
+        // the rays outnumber the triangles several times; without a ray count (a
+        // pipe) `fast` is the safe middle.
         match (self, rays) {
-            (BuildQuality::Auto, Some(n)) if n < 1000 || n < (triangles as u64) / 64 => {
+            (BuildQuality::Auto, Some(n)) if n < (triangles as u64).saturating_mul(4) => {
                 BuildQuality::Fastest
             }
-            (BuildQuality::Auto, Some(n)) if n < (triangles as u64) * 4 => BuildQuality::Fast,
             (BuildQuality::Auto, _) => BuildQuality::Fast,
             (q, _) => q,
         }
@@ -58,7 +65,14 @@ impl BuildQuality {
     fn params(self) -> obvhs::BvhBuildParams {
         use obvhs::BvhBuildParams as P;
         match self {
-            BuildQuality::Fastest => P::fastest_build(),
+            // obvhs's fastest preset with 8-triangle leaves allowed in the binary
+            // tree (the CwBvh conversion still packs at most 3 per leaf): fewer,
+            // fuller nodes, the same build work.
+            BuildQuality::Fastest => P {
+                max_prims_per_leaf: 8,
+                collapse_traversal_cost: 3.0,
+                ..P::fastest_build()
+            },
             BuildQuality::Fast | BuildQuality::Auto => P::fast_build(),
             BuildQuality::Medium => P::medium_build(),
             // pre-splitting puts a triangle in several leaves; `all` dedupes anyway.
@@ -78,17 +92,14 @@ pub struct TraceRay {
 
 /// The built tree and the triangles in tree order.
 pub struct Bvh {
-    nodes: Vec<CwBvhNode>,
+    nodes: Vec<WideNode>,
     /// Slot → triangle id.
     ids: Vec<u32>,
     /// Triangle vertices by slot.
     tris: Vec<[Vec3; 3]>,
+    /// The child-test implementation in use.
+    path: SimdPath,
 }
-
-/// Per-node constants for the conservative child-box decode.
-const BOX_SLACK: f32 = 4.8e-7;
-/// Relative widening of slab distances (2γ₃, Ize 2013, rounded up).
-const SLAB_SLACK: f32 = 4.0e-7;
 
 impl Bvh {
     /// Builds over the hittable triangles of `scene`. Runs on a thread with a large
@@ -103,6 +114,7 @@ impl Bvh {
                 nodes: Vec::new(),
                 ids,
                 tris: Vec::new(),
+                path: SimdPath::detect(),
             };
         }
         let aabbs: Vec<Aabb> = ids
@@ -137,11 +149,38 @@ impl Bvh {
             .iter()
             .map(|&i| scene.triangles[i as usize])
             .collect();
+        let nodes = {
+            use rayon::prelude::*;
+            cw.nodes.par_iter().map(WideNode::decode).collect()
+        };
+        drop(cw);
         Bvh {
-            nodes: cw.nodes,
+            nodes,
             ids: slot_ids,
             tris,
+            path: SimdPath::detect(),
         }
+    }
+
+    /// The child-test implementation the queries use.
+    pub fn simd_path(&self) -> SimdPath {
+        self.path
+    }
+
+    /// Chooses the child-test implementation (tests compare them; answers do not
+    /// change). Returns false, and keeps the current path, if this CPU lacks it.
+    pub fn set_simd_path(&mut self, path: SimdPath) -> bool {
+        if path.available() {
+            self.path = path;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Number of CwBvh nodes (for statistics).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
     }
 
     /// Number of triangles in the tree.
@@ -217,10 +256,10 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut tmax = ray.tmax;
         self.traverse(ray, &mut tmax, |slot, tmax| {
-            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
-                if accept(self.ids[slot]) {
-                    out.push(hit(h, self.ids[slot]));
-                }
+            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax)
+                && accept(self.ids[slot])
+            {
+                out.push(hit(h, self.ids[slot]));
             }
             true
         });
@@ -241,49 +280,202 @@ impl Bvh {
 
     /// Walks every leaf slot whose box the ray may cross within `[tmin, *tmax]`,
     /// nearest boxes first. `visit(slot, tmax)` may shrink `tmax`; returning false
-    /// stops the walk.
-    fn traverse(
+    /// stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
+    #[inline(always)]
+    fn traverse(&self, ray: &TraceRay, tmax: &mut f32, visit: impl FnMut(usize, &mut f32) -> bool) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        match self.path {
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 => {
+                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
+                // said so (`build`, `set_simd_path`).
+                unsafe { self.traverse_avx2(ray, tmax, visit) }
+            }
+            _ => {
+                // SAFETY: the scalar test needs no CPU feature.
+                unsafe { self.walk::<node::Scalar>(ray, tmax, visit) }
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn traverse_avx2(
+        &self,
+        ray: &TraceRay,
+        tmax: &mut f32,
+        visit: impl FnMut(usize, &mut f32) -> bool,
+    ) {
+        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        unsafe { self.walk::<node::Avx2>(ray, tmax, visit) }
+    }
+
+    /// The traversal loop, generic over the child test.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn walk<T: ChildTest>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         mut visit: impl FnMut(usize, &mut f32) -> bool,
     ) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        let o = Vec3A::from(ray.origin);
-        let inv = Vec3A::from(ray.direction).map(robust_inverse);
-        let mut stack: Vec<(u32, f32)> = Vec::with_capacity(64);
-        stack.push((0, ray.tmin));
-        let mut children: [(f32, u8); 8] = [(0.0, 0); 8];
-        while let Some((index, near)) = stack.pop() {
-            if near > *tmax {
-                continue;
-            }
-            let node = &self.nodes[index as usize];
-            let n = hit_children(node, o, inv, ray.tmin, *tmax, &mut children);
-            // Leaves first in near-to-far order, then inner nodes pushed far-to-near.
-            children[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-            for &(cnear, slot) in &children[..n] {
-                let meta = node.child_meta[slot as usize];
-                if is_inner(meta) || cnear > *tmax {
-                    continue;
-                }
-                let first = node.primitive_base_idx + (meta & 0x1f) as u32;
-                let count = (meta >> 5).count_ones();
-                for prim in first..first + count {
-                    if !visit(prim as usize, tmax) {
-                        return;
+        let r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
+        let mut stack = Stack::new();
+        let mut near = [0f32; 8];
+        let mut keys = [0u64; 8];
+        let mut current: (u32, f32) = (0, ray.tmin);
+        loop {
+            let (index, entry) = current;
+            if entry <= *tmax {
+                let node = &self.nodes[index as usize];
+                // SAFETY: forwarded from the caller.
+                let mask = unsafe { T::test(node, &r, *tmax, &mut near) };
+                // Ask for every child's memory now, so the cache misses of the
+                // children overlap instead of queueing one after another.
+                let mut m = mask;
+                while m != 0 {
+                    let slot = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let c = node.child[slot] as usize;
+                    if node.inner & (1 << slot) != 0 {
+                        prefetch(self.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
+                    } else {
+                        prefetch(self.tris.as_ptr().wrapping_add(c) as *const u8, 2);
                     }
                 }
-            }
-            for &(cnear, slot) in children[..n].iter().rev() {
-                let meta = node.child_meta[slot as usize];
-                if is_inner(meta) && cnear <= *tmax {
-                    let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
-                    stack.push((node.child_base_idx + below.count_ones(), cnear));
+                // Sort the hit children by (entry distance, slot): keys order like
+                // the floats (total order), ties by slot, so the walk is the same
+                // whatever the child test's implementation.
+                let mut n = 0;
+                let mut m = mask;
+                while m != 0 {
+                    let slot = m.trailing_zeros();
+                    m &= m - 1;
+                    let key = ((ordered(near[slot as usize]) as u64) << 8) | slot as u64;
+                    let mut j = n;
+                    while j > 0 && keys[j - 1] > key {
+                        keys[j] = keys[j - 1];
+                        j -= 1;
+                    }
+                    keys[j] = key;
+                    n += 1;
+                }
+                // Leaves first, near to far.
+                if mask & !(node.inner as u32) != 0 {
+                    for &key in &keys[..n] {
+                        let slot = (key & 0xff) as usize;
+                        let count = node.count[slot] as u32;
+                        if count == 0 || unordered((key >> 8) as u32) > *tmax {
+                            continue;
+                        }
+                        let first = node.child[slot];
+                        for prim in first..first + count {
+                            if !visit(prim as usize, tmax) {
+                                return;
+                            }
+                        }
+                    }
+                }
+                // Inner children: the nearest becomes the current node, the others
+                // are pushed far to near (the order a push-all-then-pop walk has).
+                let mut next: Option<(u32, f32)> = None;
+                if mask & node.inner as u32 != 0 {
+                    for &key in keys[..n].iter().rev() {
+                        let slot = (key & 0xff) as usize;
+                        let cnear = unordered((key >> 8) as u32);
+                        if node.inner & (1 << slot) != 0 && cnear <= *tmax {
+                            if let Some(far) = next {
+                                stack.push(far);
+                            }
+                            next = Some((node.child[slot], cnear));
+                        }
+                    }
+                }
+                if let Some(nx) = next {
+                    current = nx;
+                    continue;
                 }
             }
+            match stack.pop() {
+                Some(c) => current = c,
+                None => return,
+            }
+        }
+    }
+}
+
+/// Hints that `lines` cache lines from `p` will be read soon. Never faults: a
+/// prefetch of any address is harmless.
+#[inline(always)]
+fn prefetch(p: *const u8, lines: usize) {
+    #[cfg(target_arch = "x86_64")]
+    for k in 0..lines {
+        // SAFETY: prefetch instructions do not access memory architecturally and
+        // cannot fault; SSE is part of the x86-64 baseline.
+        unsafe {
+            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                p.wrapping_add(64 * k) as *const i8,
+            )
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (p, lines);
+}
+
+/// f32 → u32 preserving order (negative below positive, -0 below +0).
+#[inline(always)]
+fn ordered(x: f32) -> u32 {
+    let b = x.to_bits();
+    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
+}
+
+/// The inverse of [`ordered`].
+#[inline(always)]
+fn unordered(k: u32) -> f32 {
+    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
+}
+
+/// The traversal stack: 64 entries inline, more spill into a Vec (never clamped).
+struct Stack {
+    inline: [(u32, f32); 64],
+    len: usize,
+    spill: Vec<(u32, f32)>,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Stack {
+        Stack {
+            inline: [(0, 0.0); 64],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, e: (u32, f32)) {
+        if self.len < 64 {
+            self.inline[self.len] = e;
+        } else {
+            self.spill.push(e);
+        }
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, f32)> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        if self.len >= 64 {
+            self.spill.pop()
+        } else {
+            Some(self.inline[self.len])
         }
     }
 }
@@ -295,70 +487,6 @@ fn hit(h: TriangleHit, triangle: u32) -> Hit {
         v: h.v,
         triangle,
     }
-}
-
-#[inline]
-fn is_inner(meta: u8) -> bool {
-    (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24
-}
-
-/// 1/d, with a huge finite value for zero components so no slab test meets 0·∞.
-#[inline]
-fn robust_inverse(d: f32) -> f32 {
-    if d.abs() < 1e-30 {
-        if d.is_sign_negative() { -1e30 } else { 1e30 }
-    } else {
-        1.0 / d
-    }
-}
-
-/// Tests the node's children against the ray; writes (near, slot) of every hit child.
-#[inline]
-fn hit_children(
-    node: &CwBvhNode,
-    o: Vec3A,
-    inv: Vec3A,
-    tmin: f32,
-    tmax: f32,
-    out: &mut [(f32, u8); 8],
-) -> usize {
-    let p = Vec3A::from(node.p);
-    let ext = Vec3A::new(
-        f32::from_bits((node.e[0] as u32) << 23),
-        f32::from_bits((node.e[1] as u32) << 23),
-        f32::from_bits((node.e[2] as u32) << 23),
-    );
-    let slack = (p.abs() + ext * 256.0) * BOX_SLACK;
-    let mut n = 0;
-    for slot in 0..8 {
-        if node.child_meta[slot] == 0 {
-            continue;
-        }
-        let qmin = Vec3A::new(
-            node.child_min_x[slot] as f32,
-            node.child_min_y[slot] as f32,
-            node.child_min_z[slot] as f32,
-        );
-        let qmax = Vec3A::new(
-            node.child_max_x[slot] as f32,
-            node.child_max_y[slot] as f32,
-            node.child_max_z[slot] as f32,
-        );
-        let bmin = p + ext * qmin - slack;
-        let bmax = p + ext * qmax + slack;
-        let t0 = (bmin - o) * inv;
-        let t1 = (bmax - o) * inv;
-        let near = t0.min(t1).max_element();
-        let far = t0.max(t1).min_element();
-        let near = near - near.abs() * SLAB_SLACK;
-        let far = far + far.abs() * SLAB_SLACK;
-        let near = near.max(tmin);
-        if near <= far.min(tmax) {
-            out[n] = (near, slot as u8);
-            n += 1;
-        }
-    }
-    n
 }
 
 /// Sorts hits by (t, triangle) and keeps one hit per triangle (a triangle can sit in
@@ -446,12 +574,50 @@ pub mod brute {
         out.clear();
         let p = kernel.prepare(ray.origin, ray.direction);
         for (i, tri) in scene.triangles.iter().enumerate() {
-            if scene.valid[i] {
-                if let Some(h) = K::intersect(&p, tri, ray.tmin, ray.tmax) {
-                    out.push(hit(h, i as u32));
-                }
+            if scene.valid[i]
+                && let Some(h) = K::intersect(&p, tri, ray.tmin, ray.tmax)
+            {
+                out.push(hit(h, i as u32));
             }
         }
         sort_and_dedupe(out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stack_spills_past_its_inline_part_and_pops_in_order() {
+        let mut s = Stack::new();
+        for i in 0..200u32 {
+            s.push((i, i as f32));
+        }
+        for i in (0..200u32).rev() {
+            assert_eq!(s.pop(), Some((i, i as f32)));
+        }
+        assert_eq!(s.pop(), None);
+    }
+
+    #[test]
+    fn ordered_keys_sort_like_floats_and_round_trip() {
+        let xs = [
+            f32::NEG_INFINITY,
+            -1e30,
+            -1.0,
+            -0.0,
+            0.0,
+            1e-40,
+            1.0,
+            3e38,
+            f32::INFINITY,
+        ];
+        for w in xs.windows(2) {
+            assert!(ordered(w[0]) < ordered(w[1]), "{} < {}", w[0], w[1]);
+        }
+        for x in xs {
+            assert_eq!(unordered(ordered(x)).to_bits(), x.to_bits());
+        }
     }
 }

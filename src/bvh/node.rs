@@ -1,0 +1,268 @@
+//! The 8-wide child test: one CwBvh node against one ray, all eight children at once.
+//!
+//! Two implementations compute bit-identical answers: [`Scalar`] (portable, any CPU)
+//! and [`Avx2`] (x86-64 with AVX2, chosen at run time by [`SimdPath::detect`]). Both
+//! decode the quantised child planes the same way and with the same operations in the
+//! same order (no fused multiply-add, whose single rounding would differ from the
+//! scalar path), and both use x86 `minps`/`maxps` semantics (`max(a, b)` is `a` if
+//! `a > b`, else `b`), so the entry distances, the hit mask and therefore the
+//! traversal order, and `any`'s answer, do not depend on the path taken.
+//!
+//! The decode is conservative: a child plane is `p + ext·q`, widened outwards by
+//! `(|p| + 256·ext)·BOX_SLACK`, which covers the rounding of the decode; the slab
+//! distances are widened by `SLAB_SLACK` (2γ₃ of Ize 2013, rounded up), which covers
+//! the rounding of `(plane - o)·inv`. Zero direction components have a huge finite
+//! inverse (never 0·∞). For each axis the ray's sign picks the near and far planes up
+//! front (`(b - o)·inv` is monotone in `b`, so this equals the min/max of the two).
+//! Entry distances that overflow to ±∞ make the widening produce NaN, and the
+//! `maxps`/`minps` semantics then fall back to `tmin`/`tmax`: the child is kept,
+//! never lost.
+
+use obvhs::cwbvh::node::CwBvhNode;
+
+/// Relative widening of decoded child planes.
+pub const BOX_SLACK: f32 = 4.8e-7;
+/// Relative widening of slab distances (2γ₃, Ize 2013, rounded up).
+pub const SLAB_SLACK: f32 = 4.0e-7;
+
+/// Which implementation of the child test a [`super::Bvh`] uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SimdPath {
+    /// Portable scalar code.
+    Scalar,
+    /// AVX2: all eight children in one 256-bit vector per plane.
+    Avx2,
+}
+
+impl SimdPath {
+    /// The best path this CPU supports; `RAYPICK_SIMD=scalar` forces the fallback
+    /// (for benchmarks and tests; results do not change).
+    pub fn detect() -> SimdPath {
+        if std::env::var_os("RAYPICK_SIMD").is_some_and(|v| v == "scalar") {
+            return SimdPath::Scalar;
+        }
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx2") {
+                return SimdPath::Avx2;
+            }
+        }
+        SimdPath::Scalar
+    }
+
+    /// Whether this CPU can run `self`.
+    pub fn available(self) -> bool {
+        match self {
+            SimdPath::Scalar => true,
+            #[cfg(target_arch = "x86_64")]
+            SimdPath::Avx2 => is_x86_feature_detected!("avx2"),
+            #[cfg(not(target_arch = "x86_64"))]
+            SimdPath::Avx2 => false,
+        }
+    }
+}
+
+/// A tree node in raypick's own layout: the eight child boxes decoded once at build
+/// time (conservatively widened, see the module doc), child indices resolved.
+/// 256 bytes, four cache lines, aligned to them: the same size as an Embree BVH8 node.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub struct WideNode {
+    /// `[min_x, max_x, min_y, max_y, min_z, max_z]`, one lane per child slot.
+    pub planes: [[f32; 8]; 6],
+    /// Inner child: its node index. Leaf child: its first triangle slot.
+    pub child: [u32; 8],
+    /// Leaf child: its number of triangles (1 to 3); 0 for inner and empty slots.
+    pub count: [u8; 8],
+    /// Bit i: slot i holds a child.
+    pub valid: u8,
+    /// Bit i: slot i holds an inner node.
+    pub inner: u8,
+}
+
+impl WideNode {
+    /// Decodes an obvhs CwBvh node: planes `p + ext·q` widened outwards by
+    /// `(|p| + 256·ext)·BOX_SLACK`.
+    #[allow(clippy::needless_range_loop)]
+    pub fn decode(node: &CwBvhNode) -> WideNode {
+        let p = [node.p.x, node.p.y, node.p.z];
+        let ext = node.e.map(|e| f32::from_bits((e as u32) << 23));
+        let slack = [0, 1, 2].map(|a| (p[a].abs() + ext[a] * 256.0) * BOX_SLACK);
+        let q = [
+            &node.child_min_x,
+            &node.child_max_x,
+            &node.child_min_y,
+            &node.child_max_y,
+            &node.child_min_z,
+            &node.child_max_z,
+        ];
+        let mut w = WideNode {
+            planes: [[0.0; 8]; 6],
+            child: [0; 8],
+            count: [0; 8],
+            valid: 0,
+            inner: 0,
+        };
+        for i in 0..8 {
+            let meta = node.child_meta[i];
+            if meta == 0 {
+                continue;
+            }
+            for a in 0..3 {
+                w.planes[2 * a][i] = (p[a] + ext[a] * q[2 * a][i] as f32) - slack[a];
+                w.planes[2 * a + 1][i] = (p[a] + ext[a] * q[2 * a + 1][i] as f32) + slack[a];
+            }
+            w.valid |= 1 << i;
+            if (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24 {
+                let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
+                w.child[i] = node.child_base_idx + below.count_ones();
+                w.inner |= 1 << i;
+            } else {
+                w.child[i] = node.primitive_base_idx + (meta & 0x1f) as u32;
+                w.count[i] = (meta >> 5).count_ones() as u8;
+            }
+        }
+        w
+    }
+}
+
+/// Per-ray constants shared by both paths.
+#[derive(Clone, Copy, Debug)]
+pub struct RayConsts {
+    pub o: [f32; 3],
+    pub inv: [f32; 3],
+    /// Per axis, the plane row (in [`WideNode::planes`]) the ray enters and leaves by.
+    pub near_row: [usize; 3],
+    pub far_row: [usize; 3],
+    pub tmin: f32,
+}
+
+/// 1/d, with a huge finite value for zero components so no slab test meets 0·∞.
+#[inline]
+pub fn robust_inverse(d: f32) -> f32 {
+    if d.abs() < 1e-30 {
+        if d.is_sign_negative() { -1e30 } else { 1e30 }
+    } else {
+        1.0 / d
+    }
+}
+
+impl RayConsts {
+    pub fn new(origin: glam::Vec3, direction: glam::Vec3, tmin: f32) -> RayConsts {
+        let inv = direction.to_array().map(robust_inverse);
+        let neg = inv.map(|x| (x < 0.0) as usize);
+        RayConsts {
+            o: origin.to_array(),
+            inv,
+            near_row: [0, 1, 2].map(|a| 2 * a + neg[a]),
+            far_row: [0, 1, 2].map(|a| 2 * a + 1 - neg[a]),
+            tmin,
+        }
+    }
+}
+
+/// `maxps` semantics: `a` if `a > b`, else `b` (so a NaN `a` gives `b`).
+#[inline(always)]
+fn maxps(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// `minps` semantics: `a` if `a < b`, else `b`.
+#[inline(always)]
+fn minps(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// The child test; `test` writes each child's entry distance into `near` and returns
+/// the mask of children the ray enters within `[tmin, tmax]`.
+pub trait ChildTest {
+    /// # Safety
+    /// The CPU must support the implementation's instruction set.
+    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32;
+}
+
+pub struct Scalar;
+
+impl ChildTest for Scalar {
+    #[inline(always)]
+    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+        let mut mask = 0;
+        for (i, out) in near.iter_mut().enumerate() {
+            let mut tn = [0f32; 3];
+            let mut tf = [0f32; 3];
+            for a in 0..3 {
+                tn[a] = (node.planes[r.near_row[a]][i] - r.o[a]) * r.inv[a];
+                tf[a] = (node.planes[r.far_row[a]][i] - r.o[a]) * r.inv[a];
+            }
+            let n = maxps(maxps(tn[0], tn[1]), tn[2]);
+            let f = minps(minps(tf[0], tf[1]), tf[2]);
+            let n = maxps(n - n.abs() * SLAB_SLACK, r.tmin);
+            let f = minps(f + f.abs() * SLAB_SLACK, tmax);
+            *out = n;
+            mask |= ((n <= f) as u32) << i;
+        }
+        mask & node.valid as u32
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub struct Avx2;
+
+#[cfg(target_arch = "x86_64")]
+impl ChildTest for Avx2 {
+    #[inline(always)]
+    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+        // SAFETY: the caller guarantees AVX2 (the BVH only takes this path after
+        // `is_x86_feature_detected!("avx2")`).
+        unsafe { avx2_test(node, r, tmax, near) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+    use std::arch::x86_64::*;
+    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
+    let row = |k: usize| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) };
+    let mut tn = [_mm256_setzero_ps(); 3];
+    let mut tf = [_mm256_setzero_ps(); 3];
+    for a in 0..3 {
+        let oa = _mm256_set1_ps(r.o[a]);
+        let ia = _mm256_set1_ps(r.inv[a]);
+        tn[a] = _mm256_mul_ps(_mm256_sub_ps(row(r.near_row[a]), oa), ia);
+        tf[a] = _mm256_mul_ps(_mm256_sub_ps(row(r.far_row[a]), oa), ia);
+    }
+    let sign = _mm256_set1_ps(-0.0);
+    let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
+    let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
+    let slab = _mm256_set1_ps(SLAB_SLACK);
+    let n = _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab));
+    let f = _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab));
+    let n = _mm256_max_ps(n, _mm256_set1_ps(r.tmin));
+    let f = _mm256_min_ps(f, _mm256_set1_ps(tmax));
+    // SAFETY: `near` is 8 f32s; the unaligned store writes exactly those.
+    unsafe { _mm256_storeu_ps(near.as_mut_ptr(), n) };
+    let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(n, f)) as u32;
+    hit & node.valid as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wide_nodes_are_four_cache_lines() {
+        assert_eq!(std::mem::size_of::<WideNode>(), 256);
+        assert_eq!(std::mem::align_of::<WideNode>(), 64);
+    }
+
+    #[test]
+    fn x86_min_max_semantics() {
+        assert_eq!(maxps(f32::NAN, 1.0), 1.0);
+        assert!(maxps(1.0, f32::NAN).is_nan());
+        assert!(maxps(-0.0, 0.0).is_sign_positive());
+        assert!(maxps(0.0, -0.0).is_sign_negative());
+        assert_eq!(minps(f32::NAN, 2.0), 2.0);
+    }
+}
