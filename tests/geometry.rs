@@ -203,6 +203,11 @@ fn random_scene(seed: u64, n: usize) -> Scene {
         .extend(g.positions.iter().map(|p| Vec3::new(p.x, 0.0, p.z)));
     m.triangles
         .extend(g.triangles.iter().map(|t| t.map(|i| i + base)));
+    // Coincident copies: triangles with identical boxes share one tree primitive.
+    for k in 0..200 {
+        let t = m.triangles[k * 3];
+        m.triangles.push(t);
+    }
     m.to_scene()
 }
 

@@ -10,10 +10,10 @@
 //! Triangles are copied into BVH order so leaves read contiguous memory. Callers see
 //! triangle ids, never BVH slots.
 //!
-//! Queries: [`Bvh::closest`], [`Bvh::any`], [`Bvh::all`] (every hit sorted by t, one
-//! per triangle) and [`Bvh::count`] (surface crossings: hits at the same t on
-//! triangles that share a vertex count once). Ties in `closest` go to the lowest
-//! triangle id, so results do not depend on the tree.
+//! Queries: [`Bvh::closest`], [`Bvh::any`] and [`Bvh::all`] (every hit sorted by t,
+//! one per triangle; `crate::crossing` turns those into surface-crossing counts).
+//! Ties in `closest` go to the lowest triangle id, so results do not depend on the
+//! tree.
 
 use crate::intersect::{Kernel, TriangleHit};
 use crate::scene::Scene;
@@ -97,6 +97,10 @@ pub struct Bvh {
     ids: Vec<u32>,
     /// Triangle vertices by slot.
     tris: Vec<[Vec3; 3]>,
+    /// Empty, or (when triangles with identical boxes were built as one primitive)
+    /// the first slot of each tree primitive, plus one past the end: tree primitive
+    /// `p` covers slots `groups[p]..groups[p + 1]`.
+    groups: Vec<u32>,
     /// The child-test implementation in use.
     path: SimdPath,
 }
@@ -114,16 +118,18 @@ impl Bvh {
                 nodes: Vec::new(),
                 ids,
                 tris: Vec::new(),
+                groups: Vec::new(),
                 path: SimdPath::detect(),
             };
         }
-        let aabbs: Vec<Aabb> = ids
+        let boxes: Vec<Aabb> = ids
             .iter()
             .map(|&i| {
                 let [a, b, c] = scene.triangles[i as usize];
                 Aabb::new(a.min(b).min(c).into(), a.max(b).max(c).into())
             })
             .collect();
+        let (aabbs, members) = group_identical(&ids, boxes);
         let params = quality.resolve(None, ids.len()).params();
         let cw = std::thread::scope(|s| {
             std::thread::Builder::new()
@@ -140,11 +146,25 @@ impl Bvh {
                 .join()
                 .unwrap_or_else(|p| std::panic::resume_unwind(p))
         });
-        let slot_ids: Vec<u32> = cw
-            .primitive_indices
-            .iter()
-            .map(|&p| ids[p as usize])
-            .collect();
+        let (slot_ids, groups) = match &members {
+            None => (
+                cw.primitive_indices
+                    .iter()
+                    .map(|&p| ids[p as usize])
+                    .collect(),
+                Vec::new(),
+            ),
+            Some(members) => {
+                let mut slot_ids: Vec<u32> = Vec::with_capacity(ids.len());
+                let mut groups = Vec::with_capacity(cw.primitive_indices.len() + 1);
+                for &p in &cw.primitive_indices {
+                    groups.push(slot_ids.len() as u32);
+                    slot_ids.extend_from_slice(&members[p as usize]);
+                }
+                groups.push(slot_ids.len() as u32);
+                (slot_ids, groups)
+            }
+        };
         let tris = slot_ids
             .iter()
             .map(|&i| scene.triangles[i as usize])
@@ -158,6 +178,7 @@ impl Bvh {
             nodes,
             ids: slot_ids,
             tris,
+            groups,
             path: SimdPath::detect(),
         }
     }
@@ -266,18 +287,6 @@ impl Bvh {
         sort_and_dedupe(out);
     }
 
-    /// Surface crossings in `[tmin, tmax]`.
-    pub fn count<K: Kernel>(
-        &self,
-        kernel: K,
-        ray: &TraceRay,
-        scene: &Scene,
-        scratch: &mut Vec<Hit>,
-    ) -> u32 {
-        self.all(kernel, ray, |_| true, scratch);
-        count_crossings(scratch, scene, ray)
-    }
-
     /// Walks every leaf slot whose box the ray may cross within `[tmin, *tmax]`,
     /// nearest boxes first. `visit(slot, tmax)` may shrink `tmax`; returning false
     /// stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
@@ -373,7 +382,13 @@ impl Bvh {
                             continue;
                         }
                         let first = node.child[slot];
-                        for prim in first..first + count {
+                        let (lo, hi) = if self.groups.is_empty() {
+                            (first, first + count)
+                        } else {
+                            let g = &self.groups;
+                            (g[first as usize], g[(first + count) as usize])
+                        };
+                        for prim in lo..hi {
                             if !visit(prim as usize, tmax) {
                                 return;
                             }
@@ -480,6 +495,65 @@ impl Stack {
     }
 }
 
+/// Triangles whose boxes are bit-identical become one tree primitive: obvhs builds a
+/// linear chain over many coincident boxes (100k take minutes and overflow the
+/// stack), while one primitive per distinct box keeps the tree balanced. Returns
+/// the boxes to build over and, when any box repeats, the triangle ids of each
+/// (ascending).
+fn group_identical(ids: &[u32], boxes: Vec<Aabb>) -> (Vec<Aabb>, Option<Vec<Vec<u32>>>) {
+    use std::collections::HashMap;
+    let key = |b: &Aabb| {
+        let (mn, mx) = (b.min.to_array(), b.max.to_array());
+        [mn[0], mn[1], mn[2], mx[0], mx[1], mx[2]].map(|x| (x + 0.0).to_bits())
+    };
+    let mut first: HashMap<[u32; 6], u32, std::hash::BuildHasherDefault<FxHasher>> =
+        HashMap::with_capacity_and_hasher(boxes.len(), Default::default());
+    let mut group_of = Vec::with_capacity(boxes.len());
+    for b in &boxes {
+        let next = first.len() as u32;
+        group_of.push(*first.entry(key(b)).or_insert(next));
+    }
+    if first.len() == boxes.len() {
+        return (boxes, None);
+    }
+    let mut unique = Vec::with_capacity(first.len());
+    let mut members: Vec<Vec<u32>> = Vec::with_capacity(first.len());
+    for (k, &g) in group_of.iter().enumerate() {
+        if g as usize == members.len() {
+            unique.push(boxes[k]);
+            members.push(Vec::new());
+        }
+        members[g as usize].push(ids[k]);
+    }
+    (unique, Some(members))
+}
+
+/// A small fast hasher for the box keys (FxHash's multiply-rotate).
+#[derive(Default)]
+struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(x as u64);
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+}
+
 fn hit(h: TriangleHit, triangle: u32) -> Hit {
     Hit {
         t: h.t,
@@ -495,69 +569,6 @@ pub fn sort_and_dedupe(hits: &mut Vec<Hit>) {
     hits.sort_unstable_by(|a, b| a.t.total_cmp(&b.t).then(a.triangle.cmp(&b.triangle)));
     let mut seen = std::collections::HashSet::new();
     hits.retain(|h| seen.insert(h.triangle));
-}
-
-/// Counts surface crossings in sorted, deduped hits: hits at (nearly) the same t on
-/// triangles that share a vertex are one crossing when they all face the same way;
-/// where they face both ways the ray grazes a silhouette edge and crosses nothing.
-pub fn count_crossings(hits: &[Hit], scene: &Scene, ray: &TraceRay) -> u32 {
-    let mut count = 0;
-    let mut i = 0;
-    while i < hits.len() {
-        let tol = 1e-5 * hits[i].t.abs().max(1e-30) + 1e-30;
-        let mut j = i + 1;
-        while j < hits.len() && hits[j].t - hits[i].t <= tol.max(hits[j].t.abs() * 1e-5) {
-            j += 1;
-        }
-        count += crossings_in_cluster(&hits[i..j], scene, ray);
-        i = j;
-    }
-    count
-}
-
-fn crossings_in_cluster(cluster: &[Hit], scene: &Scene, ray: &TraceRay) -> u32 {
-    if cluster.len() == 1 {
-        return 1;
-    }
-    // Union-find over "shares a vertex position".
-    let mut parent: Vec<usize> = (0..cluster.len()).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    for a in 0..cluster.len() {
-        for b in a + 1..cluster.len() {
-            let ta = &scene.triangles[cluster[a].triangle as usize];
-            let tb = &scene.triangles[cluster[b].triangle as usize];
-            if ta.iter().any(|p| tb.contains(p)) {
-                let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-                parent[ra] = rb;
-            }
-        }
-    }
-    let mut total = 0;
-    for root in 0..cluster.len() {
-        if find(&mut parent, root) != root {
-            continue;
-        }
-        let (mut front, mut back) = (false, false);
-        for (k, h) in cluster.iter().enumerate() {
-            if find(&mut parent, k) == root {
-                if crate::surface::front_facing(scene, h.triangle, ray.direction) {
-                    front = true;
-                } else {
-                    back = true;
-                }
-            }
-        }
-        if !(front && back) {
-            total += 1;
-        }
-    }
-    total
 }
 
 /// Brute force over every hittable triangle: the oracle the tests compare with.

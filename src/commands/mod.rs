@@ -37,12 +37,10 @@ pub const MAX_THREADS: usize = 256;
 
 /// Sets up the rayon pool: `--threads N`, and stacks big enough for deep trees.
 fn configure_threads(threads: Option<usize>) -> Result<(), Error> {
-    if let Some(n) = threads {
-        if !(1..=MAX_THREADS).contains(&n) {
-            return Err(Error::usage(format!(
-                "--threads must be between 1 and {MAX_THREADS}, not {n}"
-            )));
-        }
+    if let Some(n) = threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
+        return Err(Error::usage(format!(
+            "--threads must be between 1 and {MAX_THREADS}, not {n}"
+        )));
     }
     let mut b = rayon::ThreadPoolBuilder::new().stack_size(32 << 20);
     if let Some(n) = threads {
