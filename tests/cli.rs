@@ -853,3 +853,18 @@ fn regression_absurd_thread_counts_are_refused() {
             .stderr(predicates::str::contains("--threads"));
     }
 }
+
+#[test]
+fn regression_json_output_stopped_by_a_bad_ray_is_still_an_array() {
+    // QA M5: the array was left open.
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    let a = cast(
+        &m,
+        &["--format", "json", "--fields", "ray,hit"],
+        "0,0,5,0,0,-1\n0,0,5,0,0,0\n",
+    )
+    .code(2);
+    let v: serde_json::Value = serde_json::from_slice(&a.get_output().stdout).expect("valid JSON");
+    assert_eq!(v, serde_json::json!([{"ray": 0, "hit": true}]));
+}

@@ -14,6 +14,7 @@ use crate::surface::{self, AttributeSet};
 use crate::trace::{Traced, Tracer};
 use crate::{Error, scene::Scene};
 use rayon::prelude::*;
+use std::io::IsTerminal;
 use std::time::Instant;
 
 /// Rays per chunk: large enough to keep both cores busy, small enough to bound memory.
@@ -241,87 +242,102 @@ pub fn pipeline(
     format.begin(&mut bytes);
     out.write(&bytes)?;
     let name = source.name().to_string();
-    loop {
-        if !more || chunk.is_empty() {
-            break;
-        }
-        // The first bad ray stops the run (fail) after everything before it is written.
-        let stop = match opts.on_error {
-            OnError::Fail => chunk.iter().position(|r| r.ray.is_err()),
-            _ => None,
-        };
-        let todo = &chunk[..stop.unwrap_or(chunk.len())];
-        if opts.on_error == OnError::Skip && !quiet {
-            for r in todo.iter().filter(|r| r.ray.is_err()) {
-                eprintln!(
-                    "raypick: warning: {}:{}: skipped: {}",
-                    name,
-                    r.line,
-                    r.ray.as_ref().unwrap_err()
+    let progress = !quiet && std::io::stderr().is_terminal();
+    let run = || -> Result<(), Error> {
+        loop {
+            if !more || chunk.is_empty() {
+                break;
+            }
+            // The first bad ray stops the run (fail) after everything before it is written.
+            let stop = match opts.on_error {
+                OnError::Fail => chunk.iter().position(|r| r.ray.is_err()),
+                _ => None,
+            };
+            let todo = &chunk[..stop.unwrap_or(chunk.len())];
+            if opts.on_error == OnError::Skip && !quiet {
+                for r in todo.iter().filter(|r| r.ray.is_err()) {
+                    eprintln!(
+                        "raypick: warning: {}:{}: skipped: {}",
+                        name,
+                        r.line,
+                        r.ray.as_ref().unwrap_err()
+                    );
+                }
+            }
+            // Read (and parse) the next chunk while this one is traced and formatted:
+            // the line splitting is sequential, so overlapping it keeps both cores busy.
+            // Its errors are reported only after this chunk is written, as before.
+            let mut next: Vec<InputRay> = Vec::with_capacity(CHUNK);
+            let (pieces, (next_more, read_s), trace_s) = {
+                let read_ahead = stop.is_none();
+                let src = &mut *source;
+                let next = &mut next;
+                let ((pieces, trace_s), read) = rayon::join(
+                    || {
+                        let t = Instant::now();
+                        let p: Vec<(Vec<u8>, u64, Counts)> = todo
+                            .par_chunks(1024)
+                            .map(|piece| trace_piece(tracer, piece, schema, opts, format))
+                            .collect();
+                        (p, t.elapsed().as_secs_f64())
+                    },
+                    || {
+                        let t = Instant::now();
+                        let r = if read_ahead {
+                            src.next_chunk(CHUNK, next)
+                        } else {
+                            Ok(false)
+                        };
+                        (r, t.elapsed().as_secs_f64())
+                    },
                 );
+                (pieces, read, trace_s)
+            };
+            times.trace += trace_s;
+            times.read += read_s;
+            let t = Instant::now();
+            for (mut piece, n, c) in pieces {
+                if opts.format == OutputFormat::Json && records > 0 && n > 0 {
+                    // Records inside a piece are separated by the formatter; between pieces
+                    // the separator goes here so no piece needs to know its neighbours.
+                    out.write(b",\n")?;
+                }
+                records += n;
+                counts.rays += c.rays;
+                counts.hits += c.hits;
+                counts.errors += c.errors;
+                out.write(&piece)?;
+                piece.clear();
             }
-        }
-        // Read (and parse) the next chunk while this one is traced and formatted:
-        // the line splitting is sequential, so overlapping it keeps both cores busy.
-        // Its errors are reported only after this chunk is written, as before.
-        let mut next: Vec<InputRay> = Vec::with_capacity(CHUNK);
-        let (pieces, (next_more, read_s), trace_s) = {
-            let read_ahead = stop.is_none();
-            let src = &mut *source;
-            let next = &mut next;
-            let ((pieces, trace_s), read) = rayon::join(
-                || {
-                    let t = Instant::now();
-                    let p: Vec<(Vec<u8>, u64, Counts)> = todo
-                        .par_chunks(1024)
-                        .map(|piece| trace_piece(tracer, piece, schema, opts, format))
-                        .collect();
-                    (p, t.elapsed().as_secs_f64())
-                },
-                || {
-                    let t = Instant::now();
-                    let r = if read_ahead {
-                        src.next_chunk(CHUNK, next)
-                    } else {
-                        Ok(false)
-                    };
-                    (r, t.elapsed().as_secs_f64())
-                },
-            );
-            (pieces, read, trace_s)
-        };
-        times.trace += trace_s;
-        times.read += read_s;
-        let t = Instant::now();
-        for (mut piece, n, c) in pieces {
-            if opts.format == OutputFormat::Json && records > 0 && n > 0 {
-                // Records inside a piece are separated by the formatter; between pieces
-                // the separator goes here so no piece needs to know its neighbours.
-                out.write(b",\n")?;
+            times.write += t.elapsed().as_secs_f64();
+            if progress {
+                eprint!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
             }
-            records += n;
-            counts.rays += c.rays;
-            counts.hits += c.hits;
-            counts.errors += c.errors;
-            out.write(&piece)?;
-            piece.clear();
+            if let Some(i) = stop {
+                let bad = &chunk[i];
+                return Err(Error::Ray {
+                    source_name: name,
+                    line: bad.line,
+                    message: bad.ray.as_ref().unwrap_err().clone(),
+                });
+            }
+            more = next_more?;
+            chunk = next;
         }
-        times.write += t.elapsed().as_secs_f64();
-        if let Some(i) = stop {
-            let bad = &chunk[i];
-            return Err(Error::Ray {
-                source_name: name,
-                line: bad.line,
-                message: bad.ray.as_ref().unwrap_err().clone(),
-            });
-        }
-        more = next_more?;
-        chunk = next;
+        Ok(())
+    };
+    let outcome = run();
+    if progress {
+        eprintln!();
+    }
+    // A run stopped by a bad ray still closes its JSON array.
+    if matches!(outcome, Err(Error::BrokenPipe)) {
+        return Err(Error::BrokenPipe);
     }
     bytes.clear();
     format.end(records, &mut bytes);
     out.write(&bytes)?;
-    Ok(counts)
+    outcome.map(|()| counts)
 }
 
 /// Traces and formats a run of consecutive rays; returns bytes, records, counts.
