@@ -110,7 +110,7 @@ struct EarlyChunks<'a> {
 
 impl<'a> EarlyChunks<'a> {
     /// At most this many chunks are read ahead (memory stays bounded).
-    const MAX: usize = 8;
+    const MAX: usize = 4;
 
     fn read(source: &mut dyn RaySource, loading: &std::sync::atomic::AtomicBool) -> Self {
         let t = Instant::now();
