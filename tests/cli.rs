@@ -868,3 +868,43 @@ fn regression_json_output_stopped_by_a_bad_ray_is_still_an_array() {
     let v: serde_json::Value = serde_json::from_slice(&a.get_output().stdout).expect("valid JSON");
     assert_eq!(v, serde_json::json!([{"ray": 0, "hit": true}]));
 }
+
+#[test]
+fn regression_a_co_process_gets_each_answer_before_sending_the_next_ray() {
+    // A chunk used to wait for 65536 rays (or EOF); with one thread the read-ahead
+    // could deadlock the build. An editor sends one ray and waits for its hit.
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    for threads in ["1", "2"] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_raypick"))
+            .args(["--threads", threads, "cast"])
+            .arg(&m)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let stdout = child.stdout.take().unwrap();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(stdout).lines() {
+                if tx.send(line.unwrap()).is_err() {
+                    break;
+                }
+            }
+        });
+        for k in 0..3 {
+            stdin.write_all(b"0,0,5,0,0,-1\n").unwrap();
+            stdin.flush().unwrap();
+            let got = rx
+                .recv_timeout(std::time::Duration::from_secs(20))
+                .expect("an answer before the next ray");
+            assert!(
+                got.starts_with(&format!("{{\"ray\":{k},\"hit\":true")),
+                "{got}"
+            );
+        }
+        drop(stdin);
+        assert!(child.wait().unwrap().success());
+    }
+}

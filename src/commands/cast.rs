@@ -50,19 +50,9 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         .and_then(|p| std::fs::metadata(p).ok())
         .filter(|m| m.is_file())
         .map(|m| m.len() / 40 + 1);
-    // While the mesh loads (mostly one core), the other core reads the first chunks
-    // of rays; they are handed to the pipeline first. A mesh error still wins over a
-    // ray-file error, and chunks read before a ray-file error are traced and written
-    // before it is reported, as without the read-ahead.
-    let loading = std::sync::atomic::AtomicBool::new(true);
-    let (loaded, mut early) = rayon::join(
-        || {
-            let l = Loaded::load(&args.mesh, common, q.build, expected_rays);
-            loading.store(false, std::sync::atomic::Ordering::Relaxed);
-            l
-        },
-        || EarlyChunks::read(source.as_mut(), &loading),
-    );
+    // The mesh is loaded before any ray is read: reading ahead on a rayon worker
+    // while the build waits for rayon workers can deadlock on a slow stdin.
+    let loaded = Loaded::load(&args.mesh, common, q.build, expected_rays);
     let loaded = loaded?;
     let mut out = Output::open(q.output.as_deref())?;
     let format = output_format(q);
@@ -78,11 +68,9 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     tracer.kernel = q.kernel;
     tracer.cull = q.cull;
     let mut times = loaded.times;
-    times.read += early.read_s;
-    early.inner = Some(source.as_mut());
     let counts = pipeline(
         &tracer,
-        &mut early,
+        source.as_mut(),
         &mut schema,
         &opts,
         &mut out,
@@ -95,79 +83,6 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         eprintln!("{}", times.json(&counts));
     }
     Ok(())
-}
-
-/// The chunks read while the mesh loads, then the rest of the source.
-struct EarlyChunks<'a> {
-    chunks: std::collections::VecDeque<Vec<InputRay>>,
-    /// A fatal reading error met during the read-ahead, reported after its chunks.
-    error: Option<Error>,
-    /// The input ended during the read-ahead.
-    ended: bool,
-    inner: Option<&'a mut dyn RaySource>,
-    name: String,
-    read_s: f64,
-}
-
-impl<'a> EarlyChunks<'a> {
-    /// At most this many chunks are read ahead (memory stays bounded).
-    const MAX: usize = 4;
-
-    fn read(source: &mut dyn RaySource, loading: &std::sync::atomic::AtomicBool) -> Self {
-        let t = Instant::now();
-        let mut e = EarlyChunks {
-            chunks: Default::default(),
-            error: None,
-            ended: false,
-            inner: None,
-            name: source.name().to_string(),
-            read_s: 0.0,
-        };
-        while e.chunks.len() < Self::MAX && loading.load(std::sync::atomic::Ordering::Relaxed) {
-            let mut c = Vec::with_capacity(CHUNK);
-            match source.next_chunk(CHUNK, &mut c) {
-                Ok(true) => e.chunks.push_back(c),
-                Ok(false) => {
-                    e.ended = true;
-                    break;
-                }
-                Err(err) => {
-                    e.error = Some(err);
-                    break;
-                }
-            }
-        }
-        e.read_s = t.elapsed().as_secs_f64();
-        e
-    }
-}
-
-impl RaySource for EarlyChunks<'_> {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
-        debug_assert_eq!(max, CHUNK, "read-ahead chunks have the pipeline's size");
-        if let Some(c) = self.chunks.pop_front() {
-            if out.is_empty() {
-                *out = c;
-            } else {
-                out.extend(c);
-            }
-            return Ok(true);
-        }
-        if let Some(e) = self.error.take() {
-            return Err(e);
-        }
-        if self.ended {
-            return Ok(false);
-        }
-        match self.inner.as_mut() {
-            Some(s) => s.next_chunk(max, out),
-            None => Ok(false),
-        }
-    }
-
-    fn name(&self) -> &str {
-        &self.name
-    }
 }
 
 /// `--tmin/--tmax/--line` as ray defaults.
@@ -264,37 +179,16 @@ pub fn pipeline(
                     );
                 }
             }
-            // Read (and parse) the next chunk while this one is traced and formatted:
-            // the line splitting is sequential, so overlapping it keeps both cores busy.
-            // Its errors are reported only after this chunk is written, as before.
-            let mut next: Vec<InputRay> = Vec::with_capacity(CHUNK);
-            let (pieces, (next_more, read_s), trace_s) = {
-                let read_ahead = stop.is_none();
-                let src = &mut *source;
-                let next = &mut next;
-                let ((pieces, trace_s), read) = rayon::join(
-                    || {
-                        let t = Instant::now();
-                        let p: Vec<(Vec<u8>, u64, Counts)> = todo
-                            .par_chunks(1024)
-                            .map(|piece| trace_piece(tracer, piece, schema, opts, format))
-                            .collect();
-                        (p, t.elapsed().as_secs_f64())
-                    },
-                    || {
-                        let t = Instant::now();
-                        let r = if read_ahead {
-                            src.next_chunk(CHUNK, next)
-                        } else {
-                            Ok(false)
-                        };
-                        (r, t.elapsed().as_secs_f64())
-                    },
-                );
-                (pieces, read, trace_s)
-            };
+            // The next chunk is read after this one is written, so a co-process that
+            // sends a ray and waits for its hit gets it (see LineReader: a chunk ends
+            // where the buffered input ends).
+            let t = Instant::now();
+            let pieces: Vec<(Vec<u8>, u64, Counts)> = todo
+                .par_chunks(1024)
+                .map(|piece| trace_piece(tracer, piece, schema, opts, format))
+                .collect();
+            let trace_s = t.elapsed().as_secs_f64();
             times.trace += trace_s;
-            times.read += read_s;
             let t = Instant::now();
             for (mut piece, n, c) in pieces {
                 if opts.format == OutputFormat::Json && records > 0 && n > 0 {
@@ -309,6 +203,8 @@ pub fn pipeline(
                 out.write(&piece)?;
                 piece.clear();
             }
+            // Each chunk reaches the reader at once (a co-process waits for it).
+            out.finish()?;
             times.write += t.elapsed().as_secs_f64();
             if progress {
                 eprint!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
@@ -321,8 +217,10 @@ pub fn pipeline(
                     message: bad.ray.as_ref().unwrap_err().clone(),
                 });
             }
-            more = next_more?;
-            chunk = next;
+            chunk.clear();
+            let t = Instant::now();
+            more = source.next_chunk(CHUNK, &mut chunk)?;
+            times.read += t.elapsed().as_secs_f64();
         }
         Ok(())
     };

@@ -124,7 +124,9 @@ impl RaySource for CsvSource {
             lines.push((self.index, line, 0, text.len()));
             self.index += 1;
         }
-        while lines.len() < max {
+        // A chunk ends where the buffered input ends: a co-process that writes one
+        // ray and waits for its answer is not kept waiting for a full chunk.
+        while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
             let Some(line) = self.reader.next_line(&mut self.buf)? else {
                 break;
             };

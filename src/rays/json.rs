@@ -113,7 +113,9 @@ impl RaySource for JsonlSource {
         let mut text = std::mem::take(&mut self.text);
         text.clear();
         let mut lines: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
-        while lines.len() < max {
+        // A chunk ends where the buffered input ends: a co-process that writes one
+        // ray and waits for its answer is not kept waiting for a full chunk.
+        while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
             let Some(line) = self.reader.next_line(&mut self.buf)? else {
                 break;
             };

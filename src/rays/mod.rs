@@ -211,6 +211,11 @@ impl LineReader {
         &self.name
     }
 
+    /// True when input is waiting in the buffer (reading it will not block).
+    pub fn has_buffered(&self) -> bool {
+        !self.inner.buffer().is_empty()
+    }
+
     /// Drops a UTF-8 byte order mark at the start (Excel and PowerShell write one).
     pub fn skip_bom(&mut self) -> Result<(), Error> {
         let name = PathBuf::from(&self.name);
