@@ -79,7 +79,7 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     )?;
     out.finish()?;
     times.total = started.elapsed().as_secs_f64();
-    if q.stats {
+    if q.stats || common.verbose {
         eprintln!("{}", times.json(&counts));
     }
     Ok(())
