@@ -17,9 +17,8 @@
 //! same arguments give the same bytes on every machine. Floats are printed in
 //! shortest round-trip form, so raypick and the Embree script read identical rays.
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 use raypick::random::SplitMix64;
-use std::collections::HashMap;
 use std::io::{BufWriter, Write};
 
 fn main() {
@@ -116,69 +115,10 @@ fn write_obj(path: &str, vertices: &[Vec3], faces: &[[u32; 3]]) -> std::io::Resu
     w.flush()
 }
 
-/// A unit icosphere: the icosahedron, each triangle split in four LEVEL times, new
-/// vertices pushed onto the sphere (computed in f64, shared between neighbours).
+/// A unit icosphere (`raypick::generate::icosphere`: 20·4^LEVEL triangles).
 fn icosphere(level: u32, out: &str) -> std::io::Result<()> {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut verts: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut faces: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..level {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(faces.len() * 2);
-        let mut next = Vec::with_capacity(faces.len() * 4);
-        let mut midpoint = |a: u32, b: u32, verts: &mut Vec<DVec3>| {
-            let key = (a.min(b), a.max(b));
-            *mid.entry(key).or_insert_with(|| {
-                verts.push(((verts[a as usize] + verts[b as usize]) * 0.5).normalize());
-                verts.len() as u32 - 1
-            })
-        };
-        for &[a, b, c] in &faces {
-            let ab = midpoint(a, b, &mut verts);
-            let bc = midpoint(b, c, &mut verts);
-            let ca = midpoint(c, a, &mut verts);
-            next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        faces = next;
-    }
-    let v: Vec<Vec3> = verts.iter().map(|p| p.as_vec3()).collect();
-    write_obj(out, &v, &faces)
+    let m = raypick::generate::icosphere(level, 1.0);
+    write_obj(out, &m.positions, &m.triangles)
 }
 
 /// A height field over [-1,1]²: a few octaves of sines, heights within ±0.15.

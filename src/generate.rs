@@ -6,7 +6,7 @@
 
 use crate::random::SplitMix64;
 use crate::scene::{NONE, Part, Scene, TriangleSource};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::collections::HashMap;
 
 /// An indexed triangle mesh.
@@ -58,8 +58,9 @@ impl Mesh {
 /// An icosphere of the given radius: 20·4^level triangles, counter-clockwise seen
 /// from outside, every edge shared by exactly two triangles.
 pub fn icosphere(level: u32, radius: f32) -> Mesh {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut positions: Vec<Vec3> = [
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    // Midpoints are computed and projected in f64, then rounded once to f32.
+    let mut positions: Vec<DVec3> = [
         (-1.0, t, 0.0),
         (1.0, t, 0.0),
         (-1.0, -t, 0.0),
@@ -74,7 +75,7 @@ pub fn icosphere(level: u32, radius: f32) -> Mesh {
         (-t, 0.0, 1.0),
     ]
     .iter()
-    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
     .collect();
     let mut triangles: Vec<[u32; 3]> = vec![
         [0, 11, 5],
@@ -99,9 +100,9 @@ pub fn icosphere(level: u32, radius: f32) -> Mesh {
         [9, 8, 1],
     ];
     for _ in 0..level {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 2);
         let mut next = Vec::with_capacity(triangles.len() * 4);
-        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| {
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<DVec3>| {
             *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
                 positions.push(((positions[a as usize] + positions[b as usize]) * 0.5).normalize());
                 positions.len() as u32 - 1
@@ -115,9 +116,10 @@ pub fn icosphere(level: u32, radius: f32) -> Mesh {
         }
         triangles = next;
     }
-    for p in &mut positions {
-        *p *= radius;
-    }
+    let positions = positions
+        .iter()
+        .map(|p| (*p * radius as f64).as_vec3())
+        .collect();
     Mesh {
         positions,
         triangles,

@@ -64,9 +64,7 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         on_error: args.on_error,
         format,
     };
-    let mut tracer = Tracer::new(&loaded.scene, &loaded.bvh);
-    tracer.kernel = q.kernel;
-    tracer.cull = q.cull;
+    let tracer = tracer_for(q, &loaded.scene, &loaded.bvh);
     let mut times = loaded.times;
     let counts = pipeline(
         &tracer,
@@ -77,10 +75,30 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         &mut times,
         common.quiet,
     )?;
+    finish(q, common, &mut out, times, &counts, started)
+}
+
+/// The tracer `cast` and `pick` use: the query options' kernel and culling.
+pub fn tracer_for<'a>(q: &QueryArgs, scene: &'a Scene, bvh: &'a crate::bvh::Bvh) -> Tracer<'a> {
+    let mut tracer = Tracer::new(scene, bvh);
+    tracer.kernel = q.kernel;
+    tracer.cull = q.cull;
+    tracer
+}
+
+/// Flushes the output and prints the `--stats` line (also with `-v`).
+pub fn finish(
+    q: &QueryArgs,
+    common: &crate::cli::Common,
+    out: &mut Output,
+    mut times: StageTimes,
+    counts: &Counts,
+    started: Instant,
+) -> Result<(), Error> {
     out.finish()?;
     times.total = started.elapsed().as_secs_f64();
     if q.stats || common.verbose {
-        eprintln!("{}", times.json(&counts));
+        eprintln!("{}", times.json(counts));
     }
     Ok(())
 }

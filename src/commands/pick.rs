@@ -15,7 +15,6 @@ use crate::bvh::Bvh;
 use crate::cli::{Common, OnError, PickArgs};
 use crate::rays::camera::Camera;
 use crate::rays::{InputRay, LineReader, Ray, RayDefaults, RaySource};
-use crate::trace::Tracer;
 use std::io::BufReader;
 use std::time::Instant;
 
@@ -45,9 +44,7 @@ pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
         on_error: OnError::Fail,
         format: output_format(q),
     };
-    let mut tracer = Tracer::new(&scene, &bvh);
-    tracer.kernel = q.kernel;
-    tracer.cull = q.cull;
+    let tracer = super::cast::tracer_for(q, &scene, &bvh);
     let counts = pipeline(
         &tracer,
         &mut source,
@@ -57,12 +54,7 @@ pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
         &mut times,
         common.quiet,
     )?;
-    out.finish()?;
-    times.total = started.elapsed().as_secs_f64();
-    if q.stats {
-        eprintln!("{}", times.json(&counts));
-    }
-    Ok(())
+    super::cast::finish(q, common, &mut out, times, &counts, started)
 }
 
 /// `--pixel` values, checked against the image; None when there are none (stdin).
