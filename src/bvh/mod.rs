@@ -15,14 +15,16 @@
 //! Ties in `closest` go to the lowest triangle id, so results do not depend on the
 //! tree.
 
-use crate::intersect::{Kernel, TriangleHit};
+use crate::intersect::{Kernel, TriBlock, TriangleHit};
 use crate::scene::Scene;
+pub mod collapse;
 pub mod node;
 
 use glam::Vec3;
 pub use node::SimdPath;
 use node::{ChildTest, RayConsts, WideNode};
 use obvhs::aabb::Aabb;
+use rayon::prelude::*;
 
 /// A hit as the BVH reports it: triangle id plus the kernel's answer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,37 +95,39 @@ pub struct TraceRay {
 /// The built tree and the triangles in tree order.
 pub struct Bvh {
     nodes: Vec<WideNode>,
-    /// Slot → triangle id.
+    /// Leaf triangles, four per block, in tree order.
+    blocks: Vec<TriBlock>,
+    /// Block lane (`4 * block + lane`) → triangle id, [`collapse::PADDING`] for unused
+    /// lanes.
     ids: Vec<u32>,
-    /// Triangle vertices by slot.
-    tris: Vec<[Vec3; 3]>,
-    /// Empty, or (when triangles with identical boxes were built as one primitive)
-    /// the first slot of each tree primitive, plus one past the end: tree primitive
-    /// `p` covers slots `groups[p]..groups[p + 1]`.
-    groups: Vec<u32>,
+    /// Number of triangles in the tree.
+    triangles: usize,
     /// The child-test implementation in use.
     path: SimdPath,
 }
 
 impl Bvh {
-    /// Builds over the hittable triangles of `scene`. Runs on a thread with a large
-    /// stack: obvhs's conversion recurses once per tree level, and many coincident
-    /// triangles make a deep tree.
+    /// Builds over the hittable triangles of `scene`: obvhs builds a binary tree
+    /// (PLOC, plus reinsertion for the better qualities), [`collapse`] turns it into
+    /// 8-wide nodes and leaf blocks. Runs on a thread with a large stack, in case a
+    /// degenerate input makes obvhs's tree very deep.
     pub fn build(scene: &Scene, quality: BuildQuality) -> Bvh {
+        let t0 = std::time::Instant::now();
         let ids: Vec<u32> = (0..scene.triangles.len() as u32)
             .filter(|&i| scene.valid[i as usize])
             .collect();
+        let path = SimdPath::detect();
         if ids.is_empty() {
             return Bvh {
                 nodes: Vec::new(),
+                blocks: Vec::new(),
                 ids,
-                tris: Vec::new(),
-                groups: Vec::new(),
-                path: SimdPath::detect(),
+                triangles: 0,
+                path,
             };
         }
         let boxes: Vec<Aabb> = ids
-            .iter()
+            .par_iter()
             .map(|&i| {
                 let [a, b, c] = scene.triangles[i as usize];
                 Aabb::new(a.min(b).min(c).into(), a.max(b).max(c).into())
@@ -131,55 +135,47 @@ impl Bvh {
             .collect();
         let (aabbs, members) = group_identical(&ids, boxes);
         let params = quality.resolve(None, ids.len()).params();
-        let cw = std::thread::scope(|s| {
+        let bvh2 = std::thread::scope(|s| {
             std::thread::Builder::new()
                 .name("raypick-build".into())
                 .stack_size(1 << 30)
                 .spawn_scoped(s, || {
-                    obvhs::cwbvh::builder::build_cwbvh(
+                    let indices = (0..aabbs.len() as u32).collect();
+                    let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(aabbs.len()).build(
+                        params.ploc_search_distance,
                         &aabbs,
-                        params,
-                        &mut std::time::Duration::default(),
-                    )
+                        indices,
+                        params.sort_precision,
+                        params.search_depth_threshold,
+                    );
+                    obvhs::bvh2::reinsertion::ReinsertionOptimizer::default().run(
+                        &mut bvh2,
+                        params.reinsertion_batch_ratio,
+                        None,
+                    );
+                    bvh2
                 })
                 .expect("spawning the BVH build thread")
                 .join()
                 .unwrap_or_else(|p| std::panic::resume_unwind(p))
         });
-        let (slot_ids, groups) = match &members {
-            None => (
-                cw.primitive_indices
-                    .iter()
-                    .map(|&p| ids[p as usize])
-                    .collect(),
-                Vec::new(),
-            ),
-            Some(members) => {
-                let mut slot_ids: Vec<u32> = Vec::with_capacity(ids.len());
-                let mut groups = Vec::with_capacity(cw.primitive_indices.len() + 1);
-                for &p in &cw.primitive_indices {
-                    groups.push(slot_ids.len() as u32);
-                    slot_ids.extend_from_slice(&members[p as usize]);
-                }
-                groups.push(slot_ids.len() as u32);
-                (slot_ids, groups)
-            }
+        drop(aabbs);
+        let t1 = t0.elapsed();
+        let members = match &members {
+            None => collapse::Members::One(&ids),
+            Some((offsets, flat)) => collapse::Members::Groups { offsets, flat },
         };
-        let tris = slot_ids
-            .iter()
-            .map(|&i| scene.triangles[i as usize])
-            .collect();
-        let nodes = {
-            use rayon::prelude::*;
-            cw.nodes.par_iter().map(WideNode::decode).collect()
-        };
-        drop(cw);
+        let wide = collapse::collapse(&bvh2, members, &scene.triangles);
+        drop(bvh2);
+        if std::env::var_os("RAYPICK_BUILD_TIMES").is_some() {
+            eprintln!("TIMES boxes+ploc {:?} total {:?}", t1, t0.elapsed());
+        }
         Bvh {
-            nodes,
-            ids: slot_ids,
-            tris,
-            groups,
-            path: SimdPath::detect(),
+            nodes: wide.nodes,
+            blocks: wide.blocks,
+            ids: wide.ids,
+            triangles: ids.len(),
+            path,
         }
     }
 
@@ -199,18 +195,56 @@ impl Bvh {
         }
     }
 
-    /// Number of CwBvh nodes (for statistics).
+    /// Number of tree nodes (for statistics).
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
 
     /// Number of triangles in the tree.
     pub fn len(&self) -> usize {
-        self.ids.len()
+        self.triangles
     }
 
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
+    }
+
+    /// Calls `hit(lane, h)` for every lane of the leaf `first..` (`count` triangles)
+    /// the kernel hits within `[tmin, *tmax]`, in lane order; `hit` may shrink
+    /// `tmax` (later blocks are tested against the new value) and returns false to
+    /// stop.
+    #[inline(always)]
+    fn leaf<K: Kernel>(
+        &self,
+        p: &K::Prepared,
+        first: u32,
+        count: u32,
+        tmin: f32,
+        tmax: &mut f32,
+        mut hit: impl FnMut(usize, TriangleHit, &mut f32) -> bool,
+    ) -> bool {
+        let mut left = count;
+        let mut b = first as usize;
+        while left > 0 {
+            let lanes = if left >= 4 { 0xf } else { (1 << left) - 1 };
+            let hits = K::intersect_block(p, &self.blocks[b], lanes, tmin, *tmax);
+            let mut m = hits.mask;
+            while m != 0 {
+                let lane = m.trailing_zeros() as usize;
+                m &= m - 1;
+                let h = TriangleHit {
+                    t: hits.t[lane],
+                    u: hits.u[lane],
+                    v: hits.v[lane],
+                };
+                if !hit(4 * b + lane, h, tmax) {
+                    return false;
+                }
+            }
+            left = left.saturating_sub(4);
+            b += 1;
+        }
+        true
     }
 
     /// The nearest hit in `[tmin, tmax]`; ties go to the lowest triangle id.
@@ -223,9 +257,9 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
-        self.traverse(ray, &mut tmax, |slot, tmax| {
-            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
-                let id = self.ids[slot];
+        self.traverse(ray, &mut tmax, |first, count, tmax| {
+            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, tmax| {
+                let id = self.ids[lane];
                 if !accept(id) {
                     return true;
                 }
@@ -237,8 +271,8 @@ impl Bvh {
                     best = Some(hit(h, id));
                     *tmax = h.t;
                 }
-            }
-            true
+                true
+            })
         });
         best
     }
@@ -253,14 +287,15 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut found = None;
         let mut tmax = ray.tmax;
-        self.traverse(ray, &mut tmax, |slot, tmax| {
-            match K::intersect(&p, &self.tris[slot], ray.tmin, *tmax) {
-                Some(h) if accept(self.ids[slot]) => {
-                    found = Some(hit(h, self.ids[slot]));
-                    false
+        self.traverse(ray, &mut tmax, |first, count, tmax| {
+            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, _| {
+                let id = self.ids[lane];
+                if accept(id) {
+                    found = Some(hit(h, id));
+                    return false;
                 }
-                _ => true,
-            }
+                true
+            })
         });
         found
     }
@@ -276,22 +311,28 @@ impl Bvh {
         out.clear();
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut tmax = ray.tmax;
-        self.traverse(ray, &mut tmax, |slot, tmax| {
-            if let Some(h) = K::intersect(&p, &self.tris[slot], ray.tmin, *tmax)
-                && accept(self.ids[slot])
-            {
-                out.push(hit(h, self.ids[slot]));
-            }
-            true
+        self.traverse(ray, &mut tmax, |first, count, tmax| {
+            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, _| {
+                let id = self.ids[lane];
+                if accept(id) {
+                    out.push(hit(h, id));
+                }
+                true
+            })
         });
         sort_and_dedupe(out);
     }
 
-    /// Walks every leaf slot whose box the ray may cross within `[tmin, *tmax]`,
-    /// nearest boxes first. `visit(slot, tmax)` may shrink `tmax`; returning false
-    /// stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
+    /// Walks every leaf whose box the ray may cross within `[tmin, *tmax]`, nearest
+    /// boxes first; `visit(first_block, count, tmax)` may shrink `tmax`, and returning
+    /// false stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
     #[inline(always)]
-    fn traverse(&self, ray: &TraceRay, tmax: &mut f32, visit: impl FnMut(usize, &mut f32) -> bool) {
+    fn traverse(
+        &self,
+        ray: &TraceRay,
+        tmax: &mut f32,
+        visit: impl FnMut(u32, u32, &mut f32) -> bool,
+    ) {
         if self.nodes.is_empty() {
             return;
         }
@@ -315,13 +356,17 @@ impl Bvh {
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
-        visit: impl FnMut(usize, &mut f32) -> bool,
+        visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
         unsafe { self.walk::<node::Avx2>(ray, tmax, visit) }
     }
 
-    /// The traversal loop, generic over the child test.
+    /// The traversal loop, generic over the child test. Children the ray enters are
+    /// taken nearest first, ties by slot: one child is entered directly, the nearer
+    /// of two is entered and the other pushed, three or more are pushed and the
+    /// pushed entries sorted. Popped entries farther than the current `tmax` are
+    /// dropped.
     ///
     /// # Safety
     /// The CPU must support `T`'s instruction set.
@@ -330,97 +375,95 @@ impl Bvh {
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
-        mut visit: impl FnMut(usize, &mut f32) -> bool,
+        mut visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
         let r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
         let mut stack = Stack::new();
         let mut near = [0f32; 8];
-        let mut keys = [0u64; 8];
-        let mut current: (u32, f32) = (0, ray.tmin);
+        let mut cur = Entry {
+            child: 0,
+            count: 0,
+            dist: ray.tmin,
+        };
         loop {
-            let (index, entry) = current;
-            if entry <= *tmax {
-                let node = &self.nodes[index as usize];
+            if cur.count == 0 {
+                let node = &self.nodes[cur.child as usize];
                 // SAFETY: forwarded from the caller.
                 let mask = unsafe { T::test(node, &r, *tmax, &mut near) };
-                // Ask for every child's memory now, so the cache misses of the
-                // children overlap instead of queueing one after another.
-                let mut m = mask;
-                while m != 0 {
-                    let slot = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let c = node.child[slot] as usize;
-                    if node.inner & (1 << slot) != 0 {
-                        prefetch(self.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
-                    } else {
-                        prefetch(self.tris.as_ptr().wrapping_add(c) as *const u8, 2);
+                if mask != 0 {
+                    let entry = |slot: u32| Entry {
+                        child: node.child[slot as usize],
+                        count: node.count[slot as usize] as u32,
+                        dist: near[slot as usize],
+                    };
+                    let a = mask.trailing_zeros();
+                    let rest = mask & (mask - 1);
+                    if rest == 0 {
+                        cur = entry(a);
+                        continue;
                     }
-                }
-                // Sort the hit children by (entry distance, slot): keys order like
-                // the floats (total order), ties by slot, so the walk is the same
-                // whatever the child test's implementation.
-                let mut n = 0;
-                let mut m = mask;
-                while m != 0 {
-                    let slot = m.trailing_zeros();
-                    m &= m - 1;
-                    let key = ((ordered(near[slot as usize]) as u64) << 8) | slot as u64;
-                    let mut j = n;
-                    while j > 0 && keys[j - 1] > key {
-                        keys[j] = keys[j - 1];
-                        j -= 1;
-                    }
-                    keys[j] = key;
-                    n += 1;
-                }
-                // Leaves first, near to far.
-                if mask & !(node.inner as u32) != 0 {
-                    for &key in &keys[..n] {
-                        let slot = (key & 0xff) as usize;
-                        let count = node.count[slot] as u32;
-                        if count == 0 || unordered((key >> 8) as u32) > *tmax {
-                            continue;
-                        }
-                        let first = node.child[slot];
-                        let (lo, hi) = if self.groups.is_empty() {
-                            (first, first + count)
+                    // Ask for the children's memory now, so their cache misses
+                    // overlap instead of queueing one after another.
+                    let mut m = mask;
+                    while m != 0 {
+                        let slot = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let c = node.child[slot] as usize;
+                        if node.inner & (1 << slot) != 0 {
+                            prefetch(self.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
                         } else {
-                            let g = &self.groups;
-                            (g[first as usize], g[(first + count) as usize])
-                        };
-                        for prim in lo..hi {
-                            if !visit(prim as usize, tmax) {
-                                return;
-                            }
+                            prefetch(self.blocks.as_ptr().wrapping_add(c) as *const u8, 3);
                         }
                     }
-                }
-                // Inner children: the nearest becomes the current node, the others
-                // are pushed far to near (the order a push-all-then-pop walk has).
-                let mut next: Option<(u32, f32)> = None;
-                if mask & node.inner as u32 != 0 {
-                    for &key in keys[..n].iter().rev() {
-                        let slot = (key & 0xff) as usize;
-                        let cnear = unordered((key >> 8) as u32);
-                        if node.inner & (1 << slot) != 0 && cnear <= *tmax {
-                            if let Some(far) = next {
-                                stack.push(far);
-                            }
-                            next = Some((node.child[slot], cnear));
+                    stack.make_room();
+                    if rest & (rest - 1) == 0 {
+                        let (ea, eb) = (entry(a), entry(rest.trailing_zeros()));
+                        if eb.dist < ea.dist {
+                            stack.push(ea);
+                            cur = eb;
+                        } else {
+                            stack.push(eb);
+                            cur = ea;
                         }
+                        continue;
                     }
-                }
-                if let Some(nx) = next {
-                    current = nx;
+                    // Pushed highest slot first, then sorted far to near (stable):
+                    // the top is the nearest child, ties by lowest slot.
+                    let base = stack.len;
+                    let mut m = mask;
+                    while m != 0 {
+                        let slot = 31 - m.leading_zeros();
+                        m &= !(1 << slot);
+                        stack.push(entry(slot));
+                    }
+                    stack.sort_top(base);
+                    cur = stack.pop_unchecked();
                     continue;
                 }
+            } else if !visit(cur.child, cur.count, tmax) {
+                return;
             }
-            match stack.pop() {
-                Some(c) => current = c,
-                None => return,
+            loop {
+                match stack.pop() {
+                    Some(e) if e.dist <= *tmax => {
+                        cur = e;
+                        break;
+                    }
+                    Some(_) => {}
+                    None => return,
+                }
             }
         }
     }
+}
+
+/// A child waiting on the traversal stack: node index (`count == 0`) or leaf
+/// (first block, triangle count), and the distance at which the ray enters its box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Entry {
+    child: u32,
+    count: u32,
+    dist: f32,
 }
 
 /// Hints that `lines` cache lines from `p` will be read soon. Never faults: a
@@ -441,117 +484,169 @@ fn prefetch(p: *const u8, lines: usize) {
     let _ = (p, lines);
 }
 
-/// f32 → u32 preserving order (negative below positive, -0 below +0).
-#[inline(always)]
-fn ordered(x: f32) -> u32 {
-    let b = x.to_bits();
-    if b >> 31 == 1 { !b } else { b | 0x8000_0000 }
-}
-
-/// The inverse of [`ordered`].
-#[inline(always)]
-fn unordered(k: u32) -> f32 {
-    f32::from_bits(if k >> 31 == 1 { k & 0x7fff_ffff } else { !k })
-}
-
-/// The traversal stack: 64 entries inline, more spill into a Vec (never clamped).
+/// The traversal stack: [`Stack::INLINE`] entries inline; when a node's children
+/// would not fit, the bottom half moves to a Vec (and comes back when the inline part
+/// empties), so the stack is never clamped and the top is always contiguous.
 struct Stack {
-    inline: [(u32, f32); 64],
+    inline: [Entry; Stack::INLINE],
     len: usize,
-    spill: Vec<(u32, f32)>,
+    spill: Vec<Entry>,
 }
 
 impl Stack {
+    const INLINE: usize = 64;
+
     #[inline(always)]
     fn new() -> Stack {
         Stack {
-            inline: [(0, 0.0); 64],
+            inline: [Entry {
+                child: 0,
+                count: 0,
+                dist: 0.0,
+            }; Stack::INLINE],
             len: 0,
             spill: Vec::new(),
         }
     }
 
+    /// Makes room for eight pushes.
     #[inline(always)]
-    fn push(&mut self, e: (u32, f32)) {
-        if self.len < 64 {
-            self.inline[self.len] = e;
-        } else {
-            self.spill.push(e);
+    fn make_room(&mut self) {
+        if self.len + 8 > Stack::INLINE {
+            self.spill_bottom();
         }
+    }
+
+    #[cold]
+    fn spill_bottom(&mut self) {
+        let half = Stack::INLINE / 2;
+        self.spill.extend_from_slice(&self.inline[..half]);
+        self.inline.copy_within(half..self.len, 0);
+        self.len -= half;
+    }
+
+    /// Pushes after [`Stack::make_room`] (at most eight times).
+    #[inline(always)]
+    fn push(&mut self, e: Entry) {
+        self.inline[self.len] = e;
         self.len += 1;
     }
 
+    /// Sorts the entries from `base` up by distance, far to near, keeping the push
+    /// order of equal distances.
     #[inline(always)]
-    fn pop(&mut self) -> Option<(u32, f32)> {
+    fn sort_top(&mut self, base: usize) {
+        for i in base + 1..self.len {
+            let x = self.inline[i];
+            let mut j = i;
+            while j > base && self.inline[j - 1].dist < x.dist {
+                self.inline[j] = self.inline[j - 1];
+                j -= 1;
+            }
+            self.inline[j] = x;
+        }
+    }
+
+    /// Pops right after pushes (the inline part is not empty).
+    #[inline(always)]
+    fn pop_unchecked(&mut self) -> Entry {
+        self.len -= 1;
+        self.inline[self.len]
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Entry> {
         if self.len == 0 {
-            return None;
+            if self.spill.is_empty() {
+                return None;
+            }
+            self.refill();
         }
         self.len -= 1;
-        if self.len >= 64 {
-            self.spill.pop()
-        } else {
-            Some(self.inline[self.len])
-        }
+        Some(self.inline[self.len])
+    }
+
+    #[cold]
+    fn refill(&mut self) {
+        let k = self.spill.len().min(Stack::INLINE / 2);
+        let from = self.spill.len() - k;
+        self.inline[..k].copy_from_slice(&self.spill[from..]);
+        self.spill.truncate(from);
+        self.len = k;
     }
 }
 
 /// Triangles whose boxes are bit-identical become one tree primitive: obvhs builds a
 /// linear chain over many coincident boxes (100k take minutes and overflow the
 /// stack), while one primitive per distinct box keeps the tree balanced. Returns
-/// the boxes to build over and, when any box repeats, the triangle ids of each
-/// (ascending).
-fn group_identical(ids: &[u32], boxes: Vec<Aabb>) -> (Vec<Aabb>, Option<Vec<Vec<u32>>>) {
-    use std::collections::HashMap;
+/// the boxes to build over and, when any box repeats, each primitive's triangle ids
+/// (ascending) as CSR `(offsets, flat)`; primitives are ordered by their first
+/// triangle. Boxes are hashed and the hashes sorted in parallel; only runs of equal
+/// hashes are compared exactly.
+fn group_identical(ids: &[u32], boxes: Vec<Aabb>) -> (Vec<Aabb>, Option<(Vec<u32>, Vec<u32>)>) {
     let key = |b: &Aabb| {
         let (mn, mx) = (b.min.to_array(), b.max.to_array());
         [mn[0], mn[1], mn[2], mx[0], mx[1], mx[2]].map(|x| (x + 0.0).to_bits())
     };
-    let mut first: HashMap<[u32; 6], u32, std::hash::BuildHasherDefault<FxHasher>> =
-        HashMap::with_capacity_and_hasher(boxes.len(), Default::default());
-    let mut group_of = Vec::with_capacity(boxes.len());
-    for b in &boxes {
-        let next = first.len() as u32;
-        group_of.push(*first.entry(key(b)).or_insert(next));
-    }
-    if first.len() == boxes.len() {
+    let hash = |b: &Aabb| {
+        let mut h = 0u64;
+        for x in key(b) {
+            h = (h.rotate_left(5) ^ x as u64).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+        }
+        h
+    };
+    let mut hashes: Vec<u64> = boxes.par_iter().map(hash).collect();
+    hashes.par_sort_unstable();
+    if !hashes.par_windows(2).any(|w| w[0] == w[1]) {
         return (boxes, None);
     }
-    let mut unique = Vec::with_capacity(first.len());
-    let mut members: Vec<Vec<u32>> = Vec::with_capacity(first.len());
-    for (k, &g) in group_of.iter().enumerate() {
-        if g as usize == members.len() {
-            unique.push(boxes[k]);
-            members.push(Vec::new());
-        }
-        members[g as usize].push(ids[k]);
-    }
-    (unique, Some(members))
-}
-
-/// A small fast hasher for the box keys (FxHash's multiply-rotate).
-#[derive(Default)]
-struct FxHasher(u64);
-
-impl std::hash::Hasher for FxHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for chunk in bytes.chunks(8) {
-            let mut word = [0u8; 8];
-            word[..chunk.len()].copy_from_slice(chunk);
-            self.write_u64(u64::from_le_bytes(word));
+    drop(hashes);
+    // Some hashes repeat: sort (hash, index) and compare the runs exactly.
+    let mut order: Vec<(u64, u32)> = boxes
+        .par_iter()
+        .enumerate()
+        .map(|(i, b)| (hash(b), i as u32))
+        .collect();
+    order.par_sort_unstable();
+    let mut leader: Vec<u32> = (0..boxes.len() as u32).collect();
+    let mut run = Vec::new();
+    for same in order.chunk_by(|a, b| a.0 == b.0).filter(|r| r.len() > 1) {
+        run.clear();
+        run.extend(same.iter().map(|&(_, i)| (key(&boxes[i as usize]), i)));
+        run.sort_unstable();
+        for group in run.chunk_by(|a, b| a.0 == b.0) {
+            for &(_, i) in group {
+                leader[i as usize] = group[0].1;
+            }
         }
     }
-    fn write_u32(&mut self, x: u32) {
-        self.write_u64(x as u64);
+    if leader.iter().enumerate().all(|(i, &l)| l == i as u32) {
+        return (boxes, None);
     }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    // Primitive numbers in order of their leaders; members ascending.
+    let mut number = vec![u32::MAX; boxes.len()];
+    let mut unique = Vec::new();
+    for (i, &l) in leader.iter().enumerate() {
+        if l == i as u32 {
+            number[i] = unique.len() as u32;
+            unique.push(boxes[i]);
+        }
     }
-    fn write_usize(&mut self, x: usize) {
-        self.write_u64(x as u64);
+    let mut offsets = vec![0u32; unique.len() + 1];
+    for &l in &leader {
+        offsets[number[l as usize] as usize + 1] += 1;
     }
+    for g in 0..unique.len() {
+        offsets[g + 1] += offsets[g];
+    }
+    let mut next = offsets.clone();
+    let mut flat = vec![0u32; ids.len()];
+    for (i, &l) in leader.iter().enumerate() {
+        let g = number[l as usize] as usize;
+        flat[next[g] as usize] = ids[i];
+        next[g] += 1;
+    }
+    (unique, Some((offsets, flat)))
 }
 
 fn hit(h: TriangleHit, triangle: u32) -> Hit {
@@ -599,36 +694,41 @@ pub mod brute {
 mod tests {
     use super::*;
 
+    fn e(i: u32, d: f32) -> Entry {
+        Entry {
+            child: i,
+            count: 0,
+            dist: d,
+        }
+    }
+
     #[test]
     fn stack_spills_past_its_inline_part_and_pops_in_order() {
         let mut s = Stack::new();
-        for i in 0..200u32 {
-            s.push((i, i as f32));
+        for i in 0..500u32 {
+            if i % 8 == 0 {
+                s.make_room();
+            }
+            s.push(e(i, i as f32));
         }
-        for i in (0..200u32).rev() {
-            assert_eq!(s.pop(), Some((i, i as f32)));
+        assert!(!s.spill.is_empty());
+        for i in (0..500u32).rev() {
+            assert_eq!(s.pop(), Some(e(i, i as f32)));
         }
         assert_eq!(s.pop(), None);
     }
 
     #[test]
-    fn ordered_keys_sort_like_floats_and_round_trip() {
-        let xs = [
-            f32::NEG_INFINITY,
-            -1e30,
-            -1.0,
-            -0.0,
-            0.0,
-            1e-40,
-            1.0,
-            3e38,
-            f32::INFINITY,
-        ];
-        for w in xs.windows(2) {
-            assert!(ordered(w[0]) < ordered(w[1]), "{} < {}", w[0], w[1]);
+    fn sorted_top_pops_nearest_first_and_keeps_push_order_of_ties() {
+        let mut s = Stack::new();
+        s.make_room();
+        s.push(e(99, -1.0));
+        let base = s.len;
+        for (i, d) in [(7, 3.0), (5, 1.0), (4, 3.0), (2, 1.0), (0, 2.0)] {
+            s.push(e(i, d));
         }
-        for x in xs {
-            assert_eq!(unordered(ordered(x)).to_bits(), x.to_bits());
-        }
+        s.sort_top(base);
+        let order: Vec<u32> = std::iter::from_fn(|| s.pop().map(|x| x.child)).collect();
+        assert_eq!(order, [2, 5, 0, 4, 7, 99]);
     }
 }

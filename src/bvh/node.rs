@@ -1,27 +1,24 @@
-//! The 8-wide child test: one CwBvh node against one ray, all eight children at once.
+//! The 8-wide child test: one tree node against one ray, all eight children at once.
 //!
 //! Two implementations compute bit-identical answers: [`Scalar`] (portable, any CPU)
 //! and [`Avx2`] (x86-64 with AVX2, chosen at run time by [`SimdPath::detect`]). Both
-//! decode the quantised child planes the same way and with the same operations in the
-//! same order (no fused multiply-add, whose single rounding would differ from the
-//! scalar path), and both use x86 `minps`/`maxps` semantics (`max(a, b)` is `a` if
-//! `a > b`, else `b`), so the entry distances, the hit mask and therefore the
-//! traversal order, and `any`'s answer, do not depend on the path taken.
+//! perform the same operations in the same order (no fused multiply-add, whose single
+//! rounding would differ from the scalar path), and both use x86 `minps`/`maxps`
+//! semantics (`max(a, b)` is `a` if `a > b`, else `b`), so the entry distances, the
+//! hit mask and therefore the traversal order, and `any`'s answer, do not depend on
+//! the path taken.
 //!
-//! The decode is conservative: a child plane is `p + ext·q`, widened outwards by
-//! `(|p| + 256·ext)·BOX_SLACK`, which covers the rounding of the decode; the slab
+//! Child boxes are exact (the binary tree's boxes, see `collapse`); the slab
 //! distances are widened by `SLAB_SLACK` (2γ₃ of Ize 2013, rounded up), which covers
-//! the rounding of `(plane - o)·inv`. Zero direction components have a huge finite
-//! inverse (never 0·∞). For each axis the ray's sign picks the near and far planes up
-//! front (`(b - o)·inv` is monotone in `b`, so this equals the min/max of the two).
-//! Entry distances that overflow to ±∞ make the widening produce NaN, and the
-//! `maxps`/`minps` semantics then fall back to `tmin`/`tmax`: the child is kept,
-//! never lost.
+//! the rounding of `(plane - o)·inv`. For each axis the ray's sign picks the near and
+//! far planes up front (`(b - o)·inv` is monotone in `b`, so this equals the min/max
+//! of the two). A zero direction component has an infinite inverse: the slab
+//! distances are then ±∞ (origin outside the slab: no hit; inside: no constraint), or
+//! NaN when the origin lies exactly on the plane (`0·∞`), and the `maxps`/`minps`
+//! semantics let a NaN drop out of the min/max, so that axis constrains nothing: a
+//! ray in the plane of a flat box is kept. Every NaN only ever widens the interval,
+//! and the widening keeps ±∞ as they are, so a child is never lost.
 
-use obvhs::cwbvh::node::CwBvhNode;
-
-/// Relative widening of decoded child planes.
-pub const BOX_SLACK: f32 = 4.8e-7;
 /// Relative widening of slab distances (2γ₃, Ize 2013, rounded up).
 pub const SLAB_SLACK: f32 = 4.0e-7;
 
@@ -62,68 +59,23 @@ impl SimdPath {
     }
 }
 
-/// A tree node in raypick's own layout: the eight child boxes decoded once at build
-/// time (conservatively widened, see the module doc), child indices resolved.
-/// 256 bytes, four cache lines, aligned to them: the same size as an Embree BVH8 node.
+/// A tree node: the boxes of up to eight children, exact in f32, one lane per child
+/// slot, and what each child is. 256 bytes, four cache lines, aligned to them: the
+/// size of an Embree BVH8 node.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub struct WideNode {
     /// `[min_x, max_x, min_y, max_y, min_z, max_z]`, one lane per child slot.
     pub planes: [[f32; 8]; 6],
-    /// Inner child: its node index. Leaf child: its first triangle slot.
+    /// Inner child: its node index. Leaf child: its first block.
     pub child: [u32; 8],
-    /// Leaf child: its number of triangles (1 to 3); 0 for inner and empty slots.
-    pub count: [u8; 8],
+    /// Leaf child: its number of triangles (in consecutive blocks, four per block);
+    /// 0 for inner and empty slots.
+    pub count: [u16; 8],
     /// Bit i: slot i holds a child.
     pub valid: u8,
     /// Bit i: slot i holds an inner node.
     pub inner: u8,
-}
-
-impl WideNode {
-    /// Decodes an obvhs CwBvh node: planes `p + ext·q` widened outwards by
-    /// `(|p| + 256·ext)·BOX_SLACK`.
-    #[allow(clippy::needless_range_loop)]
-    pub fn decode(node: &CwBvhNode) -> WideNode {
-        let p = [node.p.x, node.p.y, node.p.z];
-        let ext = node.e.map(|e| f32::from_bits((e as u32) << 23));
-        let slack = [0, 1, 2].map(|a| (p[a].abs() + ext[a] * 256.0) * BOX_SLACK);
-        let q = [
-            &node.child_min_x,
-            &node.child_max_x,
-            &node.child_min_y,
-            &node.child_max_y,
-            &node.child_min_z,
-            &node.child_max_z,
-        ];
-        let mut w = WideNode {
-            planes: [[0.0; 8]; 6],
-            child: [0; 8],
-            count: [0; 8],
-            valid: 0,
-            inner: 0,
-        };
-        for i in 0..8 {
-            let meta = node.child_meta[i];
-            if meta == 0 {
-                continue;
-            }
-            for a in 0..3 {
-                w.planes[2 * a][i] = (p[a] + ext[a] * q[2 * a][i] as f32) - slack[a];
-                w.planes[2 * a + 1][i] = (p[a] + ext[a] * q[2 * a + 1][i] as f32) + slack[a];
-            }
-            w.valid |= 1 << i;
-            if (meta & 0b1110_0000) == 0b0010_0000 && (meta & 0x1f) >= 24 {
-                let below = (node.imask as u32) & ((1u32 << ((meta & 0x1f) - 24)) - 1);
-                w.child[i] = node.child_base_idx + below.count_ones();
-                w.inner |= 1 << i;
-            } else {
-                w.child[i] = node.primitive_base_idx + (meta & 0x1f) as u32;
-                w.count[i] = (meta >> 5).count_ones() as u8;
-            }
-        }
-        w
-    }
 }
 
 /// Per-ray constants shared by both paths.
@@ -137,19 +89,9 @@ pub struct RayConsts {
     pub tmin: f32,
 }
 
-/// 1/d, with a huge finite value for zero components so no slab test meets 0·∞.
-#[inline]
-pub fn robust_inverse(d: f32) -> f32 {
-    if d.abs() < 1e-30 {
-        if d.is_sign_negative() { -1e30 } else { 1e30 }
-    } else {
-        1.0 / d
-    }
-}
-
 impl RayConsts {
     pub fn new(origin: glam::Vec3, direction: glam::Vec3, tmin: f32) -> RayConsts {
-        let inv = direction.to_array().map(robust_inverse);
+        let inv = direction.to_array().map(|d| 1.0 / d);
         let neg = inv.map(|x| (x < 0.0) as usize);
         RayConsts {
             o: origin.to_array(),
@@ -196,8 +138,9 @@ impl ChildTest for Scalar {
             }
             let n = maxps(maxps(tn[0], tn[1]), tn[2]);
             let f = minps(minps(tf[0], tf[1]), tf[2]);
-            let n = maxps(n - n.abs() * SLAB_SLACK, r.tmin);
-            let f = minps(f + f.abs() * SLAB_SLACK, tmax);
+            // Widened; ±∞ stays as it is (∞ - ∞ is NaN, and min/max then keep n).
+            let n = maxps(minps(n - n.abs() * SLAB_SLACK, n), r.tmin);
+            let f = minps(maxps(f + f.abs() * SLAB_SLACK, f), tmax);
             *out = n;
             mask |= ((n <= f) as u32) << i;
         }
@@ -237,8 +180,14 @@ fn avx2_test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> 
     let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
     let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
     let slab = _mm256_set1_ps(SLAB_SLACK);
-    let n = _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab));
-    let f = _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab));
+    let n = _mm256_min_ps(
+        _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab)),
+        n,
+    );
+    let f = _mm256_max_ps(
+        _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab)),
+        f,
+    );
     let n = _mm256_max_ps(n, _mm256_set1_ps(r.tmin));
     let f = _mm256_min_ps(f, _mm256_set1_ps(tmax));
     // SAFETY: `near` is 8 f32s; the unaligned store writes exactly those.

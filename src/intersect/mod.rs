@@ -10,6 +10,7 @@
 //! Per-ray set-up (the watertight shear, for example) is done once in
 //! [`Kernel::prepare`] and reused for every triangle the BVH offers.
 
+pub mod block;
 pub mod seed;
 pub mod watertight;
 
@@ -28,6 +29,28 @@ pub trait Kernel: Sync + Send + Copy {
     type Prepared: Copy + Send + Sync;
     fn prepare(&self, origin: Vec3, direction: Vec3) -> Self::Prepared;
     fn intersect(p: &Self::Prepared, tri: &[Vec3; 3], tmin: f32, tmax: f32) -> Option<TriangleHit>;
+
+    /// The lanes of `block` in `lanes` (bit i: lane i) against the ray, all with the
+    /// same `[tmin, tmax]`. Must answer exactly what [`Kernel::intersect`] answers
+    /// lane by lane, which is what this default does.
+    #[inline(always)]
+    fn intersect_block(
+        p: &Self::Prepared,
+        block: &TriBlock,
+        lanes: u32,
+        tmin: f32,
+        tmax: f32,
+    ) -> BlockHits {
+        let mut out = BlockHits::default();
+        for lane in 0..4 {
+            if lanes & (1 << lane) != 0
+                && let Some(h) = Self::intersect(p, &block.triangle(lane), tmin, tmax)
+            {
+                out.set(lane, h);
+            }
+        }
+        out
+    }
 }
 
 /// `--kernel seed|watertight`.
@@ -40,5 +63,6 @@ pub enum KernelKind {
     Seed,
 }
 
+pub use block::{BlockHits, TriBlock};
 pub use seed::Seed;
 pub use watertight::Watertight;

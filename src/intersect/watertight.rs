@@ -7,7 +7,7 @@
 //! ray through a shared edge or vertex is seen by at least one of the triangles that
 //! share it: no ray slips through a closed mesh. Both faces are reported.
 
-use super::{Kernel, TriangleHit};
+use super::{BlockHits, Kernel, TriBlock, TriangleHit};
 use glam::Vec3;
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -90,5 +90,110 @@ impl Kernel for Watertight {
             u: v * inv,
             v: w * inv,
         })
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    fn intersect_block(
+        r: &ShearedRay,
+        block: &TriBlock,
+        lanes: u32,
+        tmin: f32,
+        tmax: f32,
+    ) -> BlockHits {
+        sse_block(r, block, lanes, tmin, tmax)
+    }
+}
+
+/// [`Watertight::intersect`] on four lanes at once with SSE2 (x86-64 baseline): the
+/// same operations in the same order, no fused multiply-add, so every lane's answer
+/// is bit-identical to the scalar test. Lanes with an edge function of exactly zero
+/// (the f64 re-computation) are handed to the scalar test.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn sse_block(r: &ShearedRay, block: &TriBlock, lanes: u32, tmin: f32, tmax: f32) -> BlockHits {
+    use std::arch::x86_64::*;
+    // SAFETY: SSE2 is part of the x86-64 baseline; every load reads one aligned
+    // `[f32; 4]` row of `block`, and every store writes one `[f32; 4]` of `out`.
+    unsafe {
+        let row = |k: usize, a: usize| _mm_load_ps(block.v[k][a].as_ptr());
+        let (kx, ky, kz) = (r.kx, r.ky, r.kz);
+        let ox = _mm_set1_ps(r.origin[kx]);
+        let oy = _mm_set1_ps(r.origin[ky]);
+        let oz = _mm_set1_ps(r.origin[kz]);
+        let sx = _mm_set1_ps(r.sx);
+        let sy = _mm_set1_ps(r.sy);
+        // Vertex k translated to the origin, then sheared: (x, y) and the raw z.
+        let vertex = |k: usize| {
+            let x = _mm_sub_ps(row(k, kx), ox);
+            let y = _mm_sub_ps(row(k, ky), oy);
+            let z = _mm_sub_ps(row(k, kz), oz);
+            (
+                _mm_sub_ps(x, _mm_mul_ps(sx, z)),
+                _mm_sub_ps(y, _mm_mul_ps(sy, z)),
+                z,
+            )
+        };
+        let (ax, ay, az) = vertex(0);
+        let (bx, by, bz) = vertex(1);
+        let (cx, cy, cz) = vertex(2);
+        let u = _mm_sub_ps(_mm_mul_ps(cx, by), _mm_mul_ps(cy, bx));
+        let v = _mm_sub_ps(_mm_mul_ps(ax, cy), _mm_mul_ps(ay, cx));
+        let w = _mm_sub_ps(_mm_mul_ps(bx, ay), _mm_mul_ps(by, ax));
+        let zero = _mm_setzero_ps();
+        let on_edge = _mm_or_ps(
+            _mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(v, zero)),
+            _mm_cmpeq_ps(w, zero),
+        );
+        let scalar_lanes = _mm_movemask_ps(on_edge) as u32 & lanes;
+        let neg = _mm_or_ps(
+            _mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(v, zero)),
+            _mm_cmplt_ps(w, zero),
+        );
+        let pos = _mm_or_ps(
+            _mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)),
+            _mm_cmpgt_ps(w, zero),
+        );
+        let det = _mm_add_ps(_mm_add_ps(u, v), w);
+        let finite = _mm_cmplt_ps(
+            _mm_andnot_ps(_mm_set1_ps(-0.0), det),
+            _mm_set1_ps(f32::INFINITY),
+        );
+        let sz = _mm_set1_ps(r.sz);
+        let t_scaled = _mm_add_ps(
+            _mm_add_ps(
+                _mm_mul_ps(u, _mm_mul_ps(sz, az)),
+                _mm_mul_ps(v, _mm_mul_ps(sz, bz)),
+            ),
+            _mm_mul_ps(w, _mm_mul_ps(sz, cz)),
+        );
+        let inv = _mm_div_ps(_mm_set1_ps(1.0), det);
+        let t = _mm_mul_ps(t_scaled, inv);
+        let ok = _mm_andnot_ps(
+            _mm_and_ps(neg, pos),
+            _mm_and_ps(
+                _mm_and_ps(_mm_cmpneq_ps(det, zero), finite),
+                _mm_and_ps(
+                    _mm_cmpge_ps(t, _mm_set1_ps(tmin)),
+                    _mm_cmple_ps(t, _mm_set1_ps(tmax)),
+                ),
+            ),
+        );
+        let mut out = BlockHits {
+            mask: _mm_movemask_ps(ok) as u32 & lanes & !scalar_lanes,
+            ..BlockHits::default()
+        };
+        _mm_storeu_ps(out.t.as_mut_ptr(), t);
+        _mm_storeu_ps(out.u.as_mut_ptr(), _mm_mul_ps(v, inv));
+        _mm_storeu_ps(out.v.as_mut_ptr(), _mm_mul_ps(w, inv));
+        let mut m = scalar_lanes;
+        while m != 0 {
+            let lane = m.trailing_zeros() as usize;
+            m &= m - 1;
+            if let Some(h) = Watertight::intersect(r, &block.triangle(lane), tmin, tmax) {
+                out.set(lane, h);
+            }
+        }
+        out
     }
 }

@@ -1,0 +1,371 @@
+//! From obvhs's binary tree to raypick's 8-wide nodes and four-triangle leaf blocks.
+//!
+//! obvhs builds a binary tree (PLOC) with one primitive per leaf; this module turns it
+//! into [`WideNode`]s the way wide-BVH builders usually do: a node starts with the two
+//! children of a binary node and repeatedly opens its largest child (by surface area)
+//! until it has eight, and a subtree of at most [`LEAF_TRIANGLES`] triangles becomes a
+//! leaf, stored as one [`TriBlock`] the kernel tests in one go. Child boxes are the
+//! binary nodes' boxes, exact in f32 (no quantisation), so the wide tree is as tight
+//! as the binary one. Leaves start at a block boundary; lanes past a leaf's count are
+//! padding, with id [`PADDING`].
+//!
+//! A tree primitive can stand for several triangles (triangles with identical boxes
+//! are built as one, see `group_identical` in the parent module); a leaf then holds
+//! them all, and a leaf larger than a node's count field can say is spread over extra
+//! nodes whose children share its box.
+
+use super::node::WideNode;
+use crate::intersect::TriBlock;
+use glam::Vec3;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+
+/// Subtrees with at most this many triangles become one leaf (one block).
+pub const LEAF_TRIANGLES: u32 = 4;
+/// The id of an unused lane of a leaf's last block.
+pub const PADDING: u32 = u32::MAX;
+/// The most triangles one leaf child can reference (its count is a `u16`).
+const COUNT_MAX: usize = u16::MAX as usize;
+
+/// The collapsed tree: nodes (the root first), leaf blocks, and the triangle id of
+/// each block lane (`ids[4 * block + lane]`).
+#[derive(Default)]
+pub struct Wide {
+    pub nodes: Vec<WideNode>,
+    pub blocks: Vec<TriBlock>,
+    pub ids: Vec<u32>,
+}
+
+/// The triangles each tree primitive stands for: one id each, or (when triangles
+/// were grouped) the CSR ranges `flat[offsets[p]..offsets[p + 1]]`.
+#[derive(Clone, Copy)]
+pub enum Members<'a> {
+    One(&'a [u32]),
+    Groups { offsets: &'a [u32], flat: &'a [u32] },
+}
+
+impl Members<'_> {
+    #[inline(always)]
+    fn of(&self, p: u32) -> &[u32] {
+        match self {
+            Members::One(ids) => std::slice::from_ref(&ids[p as usize]),
+            Members::Groups { offsets, flat } => {
+                &flat[offsets[p as usize] as usize..offsets[p as usize + 1] as usize]
+            }
+        }
+    }
+}
+
+/// What a child slot refers to.
+enum Child {
+    Inner(u32),
+    Leaf { first_block: u32, count: u16 },
+}
+
+#[derive(Clone, Copy)]
+struct Input<'a> {
+    bvh2: &'a Bvh2,
+    members: Members<'a>,
+    triangles: &'a [[Vec3; 3]],
+    /// Per binary node: the triangles below it, capped at `LEAF_TRIANGLES + 1`;
+    /// binary leaves (which cannot be opened) count 0.
+    small: &'a [u8],
+}
+
+/// [`Input::small`] for every node of `bvh2`: one backward pass when children come
+/// after their parents (as PLOC leaves them), else a post-order walk.
+fn small_counts(bvh2: &Bvh2, members: Members<'_>) -> Vec<u8> {
+    let nodes = &bvh2.nodes;
+    let cap = LEAF_TRIANGLES as usize + 1;
+    let mut tris = vec![0u8; nodes.len()];
+    let mut small = vec![0u8; nodes.len()];
+    let visit = |i: usize, tris: &mut [u8], small: &mut [u8]| {
+        let n = &nodes[i];
+        if n.is_leaf() {
+            let first = n.first_index as usize;
+            let mut c = 0;
+            for &p in &bvh2.primitive_indices[first..first + n.prim_count as usize] {
+                c += members.of(p).len();
+            }
+            tris[i] = c.min(cap) as u8;
+        } else {
+            let l = n.first_index as usize;
+            let c = (tris[l] as usize + tris[l + 1] as usize).min(cap) as u8;
+            tris[i] = c;
+            small[i] = c;
+        }
+    };
+    if bvh2.children_are_ordered_after_parents {
+        for i in (0..nodes.len()).rev() {
+            visit(i, &mut tris, &mut small);
+        }
+    } else {
+        let mut order = Vec::with_capacity(nodes.len());
+        let mut stack = vec![0u32];
+        while let Some(i) = stack.pop() {
+            order.push(i);
+            let n = &nodes[i as usize];
+            if !n.is_leaf() {
+                stack.push(n.first_index);
+                stack.push(n.first_index + 1);
+            }
+        }
+        for &i in order.iter().rev() {
+            visit(i as usize, &mut tris, &mut small);
+        }
+    }
+    small
+}
+
+struct Collapser<'a> {
+    input: Input<'a>,
+    out: Wide,
+    /// Binary nodes waiting to become wide nodes, with the wide node they fill.
+    work: Vec<(u32, u32)>,
+    tris: Vec<u32>,
+    stack: Vec<u32>,
+}
+
+/// Pending subtrees at which the sequential top of the collapse hands over to
+/// parallel tasks.
+const TASKS: usize = 32;
+
+/// Collapses `bvh2`, whose primitive `p` stands for the triangles `members.of(p)`
+/// (ids into `triangles`). The top of the tree is collapsed in order until
+/// [`TASKS`] subtrees are pending; those are collapsed in parallel and appended.
+pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> Wide {
+    use rayon::prelude::*;
+    if bvh2.nodes.is_empty() {
+        return Wide::default();
+    }
+    let t0 = std::time::Instant::now();
+    let small = small_counts(bvh2, members);
+    let t1 = t0.elapsed();
+    let input = Input {
+        bvh2,
+        members,
+        triangles,
+        small: &small,
+    };
+    let mut top = Collapser::new(input);
+    top.out.nodes.push(WideNode::EMPTY);
+    if top.opens(0) {
+        top.work.push((0, 0));
+    } else {
+        // A root small enough for one leaf: a wide root with that one child.
+        let child = top.leaf_of(0);
+        top.out.nodes[0].set(0, &bvh2.nodes[0].aabb, child);
+    }
+    // Breadth first, so the pending subtrees are of similar size.
+    let mut head = 0;
+    while head < top.work.len() && top.work.len() - head < TASKS {
+        let (b, w) = top.work[head];
+        head += 1;
+        top.fill(b, w);
+    }
+    let pending = top.work.split_off(head);
+    let parts: Vec<Wide> = pending
+        .par_iter()
+        .map(|&(b, _)| {
+            let mut c = Collapser::new(input);
+            c.out.nodes.push(WideNode::EMPTY);
+            c.work.push((b, 0));
+            while let Some((b, w)) = c.work.pop() {
+                c.fill(b, w);
+            }
+            c.out
+        })
+        .collect();
+    let t2 = t0.elapsed();
+    let mut out = top.out;
+    out.nodes
+        .reserve_exact(parts.iter().map(|p| p.nodes.len()).sum());
+    out.blocks
+        .reserve_exact(parts.iter().map(|p| p.blocks.len()).sum());
+    out.ids
+        .reserve_exact(parts.iter().map(|p| p.ids.len()).sum());
+    for (part, &(_, w)) in parts.into_iter().zip(&pending) {
+        // The part's root fills the node reserved for it; its other nodes are
+        // appended, so its node `k >= 1` lands at `base + k - 1`.
+        let base = out.nodes.len() as u32;
+        let block_base = out.blocks.len() as u32;
+        let fix = |mut n: WideNode| {
+            for slot in 0..8 {
+                if n.valid & (1 << slot) == 0 {
+                    continue;
+                }
+                if n.inner & (1 << slot) != 0 {
+                    n.child[slot] += base - 1;
+                } else {
+                    n.child[slot] += block_base;
+                }
+            }
+            n
+        };
+        out.nodes[w as usize] = fix(part.nodes[0]);
+        out.nodes.extend(part.nodes[1..].iter().map(|&n| fix(n)));
+        out.blocks.extend_from_slice(&part.blocks);
+        out.ids.extend_from_slice(&part.ids);
+    }
+    if std::env::var_os("RAYPICK_BUILD_TIMES").is_some() {
+        eprintln!(
+            "COLLAPSE small {t1:?} parts {t2:?} merged {:?}",
+            t0.elapsed()
+        );
+    }
+    out
+}
+
+impl<'a> Collapser<'a> {
+    fn new(input: Input<'a>) -> Collapser<'a> {
+        Collapser {
+            input,
+            out: Wide::default(),
+            work: Vec::new(),
+            tris: Vec::new(),
+            stack: Vec::new(),
+        }
+    }
+
+    /// Whether binary node `b` becomes an inner wide node (else a leaf): it is
+    /// inner and has more than [`LEAF_TRIANGLES`] triangles below it.
+    #[inline(always)]
+    fn opens(&self, b: u32) -> bool {
+        self.input.small[b as usize] > LEAF_TRIANGLES as u8
+    }
+
+    /// Fills wide node `w` from binary inner node `b`.
+    fn fill(&mut self, b: u32, w: u32) {
+        let nodes = &self.input.bvh2.nodes;
+        let first = nodes[b as usize].first_index;
+        let mut kids = [first, first + 1, 0, 0, 0, 0, 0, 0];
+        let mut open = [
+            self.opens(first),
+            self.opens(first + 1),
+            false,
+            false,
+            false,
+            false,
+            false,
+            false,
+        ];
+        let mut n = 2;
+        while n < 8 {
+            let mut best: Option<(usize, f32)> = None;
+            for i in 0..n {
+                if open[i] {
+                    let area = nodes[kids[i] as usize].aabb.half_area();
+                    if best.is_none_or(|(_, a)| area > a) {
+                        best = Some((i, area));
+                    }
+                }
+            }
+            let Some((i, _)) = best else { break };
+            let k = nodes[kids[i] as usize].first_index;
+            kids[i] = k;
+            kids[n] = k + 1;
+            open[i] = self.opens(k);
+            open[n] = self.opens(k + 1);
+            n += 1;
+        }
+        for slot in 0..n {
+            let k = kids[slot];
+            let child = if open[slot] {
+                let c = self.out.nodes.len() as u32;
+                self.out.nodes.push(WideNode::EMPTY);
+                self.work.push((k, c));
+                Child::Inner(c)
+            } else {
+                self.leaf_of(k)
+            };
+            self.out.nodes[w as usize].set(slot, &nodes[k as usize].aabb, child);
+        }
+    }
+
+    /// The leaf for the subtree under binary node `b`.
+    fn leaf_of(&mut self, b: u32) -> Child {
+        let mut tris = std::mem::take(&mut self.tris);
+        tris.clear();
+        self.stack.clear();
+        self.stack.push(b);
+        let bvh2 = self.input.bvh2;
+        while let Some(i) = self.stack.pop() {
+            let n = &bvh2.nodes[i as usize];
+            if n.is_leaf() {
+                let first = n.first_index as usize;
+                for &p in &bvh2.primitive_indices[first..first + n.prim_count as usize] {
+                    tris.extend_from_slice(self.input.members.of(p));
+                }
+            } else {
+                // Left child first: pushed last.
+                self.stack.push(n.first_index + 1);
+                self.stack.push(n.first_index);
+            }
+        }
+        let aabb = bvh2.nodes[b as usize].aabb;
+        let child = self.leaf(&tris, &aabb);
+        self.tris = tris;
+        child
+    }
+
+    /// A leaf over `tris`; more than [`COUNT_MAX`] are spread over extra nodes that
+    /// share `aabb`.
+    fn leaf(&mut self, tris: &[u32], aabb: &Aabb) -> Child {
+        if tris.len() <= COUNT_MAX {
+            let first_block = self.out.blocks.len() as u32;
+            for chunk in tris.chunks(4) {
+                let mut block = TriBlock::default();
+                for (lane, &id) in chunk.iter().enumerate() {
+                    block.set(lane, &self.input.triangles[id as usize]);
+                }
+                self.out.blocks.push(block);
+                self.out.ids.extend_from_slice(chunk);
+                self.out
+                    .ids
+                    .extend(std::iter::repeat_n(PADDING, 4 - chunk.len()));
+            }
+            return Child::Leaf {
+                first_block,
+                count: tris.len() as u16,
+            };
+        }
+        let w = self.out.nodes.len() as u32;
+        self.out.nodes.push(WideNode::EMPTY);
+        let part = tris.len().div_ceil(8);
+        for (slot, chunk) in tris.chunks(part).enumerate() {
+            let child = self.leaf(chunk, aabb);
+            self.out.nodes[w as usize].set(slot, aabb, child);
+        }
+        Child::Inner(w)
+    }
+}
+
+impl WideNode {
+    /// An empty node: no valid child.
+    pub const EMPTY: WideNode = WideNode {
+        planes: [[0.0; 8]; 6],
+        child: [0; 8],
+        count: [0; 8],
+        valid: 0,
+        inner: 0,
+    };
+
+    fn set(&mut self, slot: usize, aabb: &Aabb, child: Child) {
+        let (mn, mx) = (aabb.min, aabb.max);
+        for a in 0..3 {
+            self.planes[2 * a][slot] = mn[a];
+            self.planes[2 * a + 1][slot] = mx[a];
+        }
+        self.valid |= 1 << slot;
+        match child {
+            Child::Inner(node) => {
+                self.child[slot] = node;
+                self.inner |= 1 << slot;
+            }
+            Child::Leaf { first_block, count } => {
+                self.child[slot] = first_block;
+                self.count[slot] = count;
+            }
+        }
+    }
+}
