@@ -75,6 +75,49 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// [`Tracer::closest`] for each ray, into `out` (same length); faster than
+    /// one at a time (rays walk the tree in lockstep, see `Bvh::closest_many`).
+    pub fn closest_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
+        self.many(rays, out, false)
+    }
+
+    /// [`Tracer::any`] for each ray, into `out` (same length).
+    pub fn any_many(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
+        self.many(rays, out, true)
+    }
+
+    fn many(&self, rays: &[Ray], out: &mut [Option<Hit>], any: bool) {
+        const GROUP: usize = 64;
+        let mut trs = [TraceRay {
+            origin: glam::Vec3::ZERO,
+            direction: glam::Vec3::Z,
+            tmin: 0.0,
+            tmax: 0.0,
+        }; GROUP];
+        for (rs, os) in rays.chunks(GROUP).zip(out.chunks_mut(GROUP)) {
+            for (t, r) in trs.iter_mut().zip(rs) {
+                *t = trace_ray(r);
+            }
+            let trs = &trs[..rs.len()];
+            // Culling looks at each hit's triangle against the ray it belongs to;
+            // with no culling one `accept` serves the whole group.
+            if self.cull != Cull::None {
+                for (r, o) in rs.iter().zip(os.iter_mut()) {
+                    *o = if any { self.any(r) } else { self.closest(r) };
+                }
+                continue;
+            }
+            match (self.kernel, any) {
+                (KernelKind::Watertight, false) => {
+                    self.bvh.closest_many(Watertight, trs, |_| true, os)
+                }
+                (KernelKind::Seed, false) => self.bvh.closest_many(Seed, trs, |_| true, os),
+                (KernelKind::Watertight, true) => self.bvh.any_many(Watertight, trs, |_| true, os),
+                (KernelKind::Seed, true) => self.bvh.any_many(Seed, trs, |_| true, os),
+            }
+        }
+    }
+
     pub fn all(&self, ray: &Ray, out: &mut Vec<Hit>) {
         let r = trace_ray(ray);
         let accept = self.accept(ray.direction);

@@ -19,6 +19,7 @@ use crate::intersect::{Kernel, TriBlock, TriangleHit};
 use crate::scene::Scene;
 pub mod collapse;
 pub mod node;
+mod packet;
 
 use glam::Vec3;
 pub use node::SimdPath;
@@ -82,6 +83,10 @@ impl BuildQuality {
         }
     }
 }
+
+/// How many rays [`Bvh::closest_many`] and [`Bvh::any_many`] walk in lockstep.
+pub const LANES: usize = 4;
+const PREFETCH: bool = true;
 
 /// A ray as the BVH traverses it: unit direction, inclusive `[tmin, tmax]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -300,6 +305,154 @@ impl Bvh {
         found
     }
 
+    /// [`Bvh::closest`] for each of `rays` into `out` (same length): the same
+    /// answers, computed [`LANES`] rays at a time in lockstep.
+    pub fn closest_many<K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay],
+        accept: impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        assert_eq!(rays.len(), out.len());
+        for (rs, os) in rays
+            .chunks(packet::PACKET)
+            .zip(out.chunks_mut(packet::PACKET))
+        {
+            if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs)
+                && self.coherent(rs)
+            {
+                self.closest_packet(kernel, rs, &accept, os);
+                continue;
+            }
+            for (rs, os) in rs.chunks(LANES).zip(os.chunks_mut(LANES)) {
+                self.closest_lockstep(kernel, rs, &accept, os);
+            }
+        }
+    }
+
+    fn closest_lockstep<K: Kernel>(
+        &self,
+        kernel: K,
+        rs: &[TraceRay],
+        accept: &impl Fn(u32) -> bool,
+        os: &mut [Option<Hit>],
+    ) {
+        let Some(rs) = self.lockstep(rs) else {
+            for (r, o) in rs.iter().zip(os.iter_mut()) {
+                *o = self.closest(kernel, r, accept);
+            }
+            return;
+        };
+        let p: [K::Prepared; LANES] =
+            std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
+        let mut best: [Option<Hit>; LANES] = [None; LANES];
+        let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
+        self.traverse_n(rs, &mut tmax, |k, first, count, tmax| {
+            let best = &mut best[k];
+            self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, tmax| {
+                let id = self.ids[lane];
+                if !accept(id) {
+                    return true;
+                }
+                let better = match *best {
+                    None => true,
+                    Some(b) => h.t < b.t || (h.t == b.t && id < b.triangle),
+                };
+                if better {
+                    *best = Some(hit(h, id));
+                    *tmax = h.t;
+                }
+                true
+            })
+        });
+        os.copy_from_slice(&best);
+    }
+
+    /// [`Bvh::any`] for each of `rays` into `out` (same length): the same answers,
+    /// computed [`LANES`] rays at a time in lockstep.
+    pub fn any_many<K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay],
+        accept: impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        assert_eq!(rays.len(), out.len());
+        for (rs, os) in rays.chunks(LANES).zip(out.chunks_mut(LANES)) {
+            let Some(rs) = self.lockstep(rs) else {
+                for (r, o) in rs.iter().zip(os.iter_mut()) {
+                    *o = self.any(kernel, r, &accept);
+                }
+                continue;
+            };
+            let p: [K::Prepared; LANES] =
+                std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
+            let mut found: [Option<Hit>; LANES] = [None; LANES];
+            let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
+            self.traverse_n(rs, &mut tmax, |k, first, count, tmax| {
+                let found = &mut found[k];
+                self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, _| {
+                    let id = self.ids[lane];
+                    if accept(id) {
+                        *found = Some(hit(h, id));
+                        return false;
+                    }
+                    true
+                })
+            });
+            os.copy_from_slice(&found);
+        }
+    }
+
+    /// `rays` as a full group that can walk in lockstep: [`LANES`] of them, a
+    /// non-empty tree, and all with `tmin >= 0` or all without (the child test
+    /// differs).
+    fn lockstep<'r>(&self, rays: &'r [TraceRay]) -> Option<&'r [TraceRay; LANES]> {
+        let rs: &[TraceRay; LANES] = rays.try_into().ok()?;
+        let signed = !(rs[0].tmin >= 0.0);
+        (!self.nodes.is_empty() && rs.iter().all(|r| !(r.tmin >= 0.0) == signed)).then_some(rs)
+    }
+
+    /// [`Bvh::traverse`] for [`LANES`] rays in lockstep (see [`Bvh::lockstep`]).
+    #[inline(always)]
+    fn traverse_n(
+        &self,
+        rays: &[TraceRay; LANES],
+        tmax: &mut [f32; LANES],
+        visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
+    ) {
+        let signed = !(rays[0].tmin >= 0.0);
+        match (self.path, signed) {
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx2, false) => {
+                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
+                // said so (`build`, `set_simd_path`).
+                unsafe { self.traverse_n_avx2::<false>(rays, tmax, visit) }
+            }
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx2, true) => {
+                // SAFETY: as above.
+                unsafe { self.traverse_n_avx2::<true>(rays, tmax, visit) }
+            }
+            // SAFETY: the scalar test needs no CPU feature.
+            (_, false) => unsafe { self.walk_n::<node::Scalar, false, LANES>(rays, tmax, visit) },
+            (_, true) => unsafe { self.walk_n::<node::Scalar, true, LANES>(rays, tmax, visit) },
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn traverse_n_avx2<const SIGNED: bool>(
+        &self,
+        rays: &[TraceRay; LANES],
+        tmax: &mut [f32; LANES],
+        visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
+    ) {
+        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        unsafe { self.walk_n::<node::Avx2, SIGNED, LANES>(rays, tmax, visit) }
+    }
+
     /// Every hit in `[tmin, tmax]`, sorted by (t, triangle), one per triangle.
     pub fn all<K: Kernel>(
         &self,
@@ -336,122 +489,203 @@ impl Bvh {
         if self.nodes.is_empty() {
             return;
         }
-        match self.path {
+        let signed = !(ray.tmin >= 0.0);
+        match (self.path, signed) {
             #[cfg(target_arch = "x86_64")]
-            SimdPath::Avx2 => {
+            (SimdPath::Avx2, false) => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.traverse_avx2(ray, tmax, visit) }
+                unsafe { self.traverse_avx2::<false>(ray, tmax, visit) }
             }
-            _ => {
-                // SAFETY: the scalar test needs no CPU feature.
-                unsafe { self.walk::<node::Scalar>(ray, tmax, visit) }
+            #[cfg(target_arch = "x86_64")]
+            (SimdPath::Avx2, true) => {
+                // SAFETY: as above.
+                unsafe { self.traverse_avx2::<true>(ray, tmax, visit) }
             }
+            // SAFETY: the scalar test needs no CPU feature.
+            (_, false) => unsafe { self.walk::<node::Scalar, false>(ray, tmax, visit) },
+            (_, true) => unsafe { self.walk::<node::Scalar, true>(ray, tmax, visit) },
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn traverse_avx2(
+    fn traverse_avx2<const SIGNED: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.walk::<node::Avx2>(ray, tmax, visit) }
+        unsafe { self.walk::<node::Avx2, SIGNED>(ray, tmax, visit) }
     }
 
-    /// The traversal loop, generic over the child test. Children the ray enters are
-    /// taken nearest first, ties by slot: one child is entered directly, the nearer
-    /// of two is entered and the other pushed, three or more are pushed and the
-    /// pushed entries sorted. Popped entries farther than the current `tmax` are
-    /// dropped.
+    /// The traversal loop for one ray: a [`Walker`] stepped to the end.
     ///
     /// # Safety
     /// The CPU must support `T`'s instruction set.
     #[inline(always)]
-    unsafe fn walk<T: ChildTest>(
+    unsafe fn walk<T: ChildTest, const SIGNED: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         mut visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
-        let r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
-        let mut stack = Stack::new();
-        let mut near = [0f32; 8];
-        let mut cur = Entry {
-            child: 0,
-            count: 0,
-            dist: ray.tmin,
-        };
-        loop {
-            if cur.count == 0 {
-                let node = &self.nodes[cur.child as usize];
-                // SAFETY: forwarded from the caller.
-                let mask = unsafe { T::test(node, &r, *tmax, &mut near) };
-                if mask != 0 {
-                    let entry = |slot: u32| Entry {
-                        child: node.child[slot as usize],
-                        count: node.count[slot as usize] as u32,
-                        dist: near[slot as usize],
+        let mut w = Walker::<SIGNED>::new(ray, *tmax);
+        // SAFETY: forwarded from the caller.
+        while unsafe { w.step::<T>(self, tmax, &mut visit) } {}
+    }
+
+    /// `N` rays walked in lockstep, one step of each in turn: each ray's walk is
+    /// exactly its own single-ray walk (same order, same answers), but the
+    /// independent walks overlap their memory and arithmetic latencies.
+    /// `visit(k, first, count, tmax)` is ray `k`'s leaf visit.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn walk_n<T: ChildTest, const SIGNED: bool, const N: usize>(
+        &self,
+        rays: &[TraceRay; N],
+        tmax: &mut [f32; N],
+        mut visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
+    ) {
+        let mut ws: [Walker<SIGNED>; N] = std::array::from_fn(|k| Walker::new(&rays[k], tmax[k]));
+        let mut live: u32 = (1 << N) - 1;
+        while live != 0 {
+            for (k, w) in ws.iter_mut().enumerate() {
+                if live & (1 << k) != 0 {
+                    // SAFETY: forwarded from the caller.
+                    let more = unsafe {
+                        w.step::<T>(self, &mut tmax[k], &mut |f, c, t: &mut f32| {
+                            visit(k, f, c, t)
+                        })
                     };
-                    let a = mask.trailing_zeros();
-                    let rest = mask & (mask - 1);
-                    if rest == 0 {
-                        cur = entry(a);
-                        continue;
+                    if !more {
+                        live &= !(1 << k);
                     }
-                    // Ask for the children's memory now, so their cache misses
-                    // overlap instead of queueing one after another.
-                    let mut m = mask;
-                    while m != 0 {
-                        let slot = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        let c = node.child[slot] as usize;
-                        if node.inner & (1 << slot) != 0 {
-                            prefetch(self.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
-                        } else {
-                            prefetch(self.blocks.as_ptr().wrapping_add(c) as *const u8, 3);
-                        }
-                    }
-                    stack.make_room();
-                    if rest & (rest - 1) == 0 {
-                        let (ea, eb) = (entry(a), entry(rest.trailing_zeros()));
-                        if eb.dist < ea.dist {
-                            stack.push(ea);
-                            cur = eb;
-                        } else {
-                            stack.push(eb);
-                            cur = ea;
-                        }
-                        continue;
-                    }
-                    // Pushed highest slot first, then sorted far to near (stable):
-                    // the top is the nearest child, ties by lowest slot.
-                    let base = stack.len;
-                    let mut m = mask;
-                    while m != 0 {
-                        let slot = 31 - m.leading_zeros();
-                        m &= !(1 << slot);
-                        stack.push(entry(slot));
-                    }
-                    stack.sort_top(base);
-                    cur = stack.pop_unchecked();
-                    continue;
                 }
-            } else if !visit(cur.child, cur.count, tmax) {
-                return;
             }
-            loop {
-                match stack.pop() {
-                    Some(e) if e.dist <= *tmax => {
-                        cur = e;
-                        break;
-                    }
-                    Some(_) => {}
-                    None => return,
+        }
+    }
+}
+
+/// One ray's traversal state, advanced a node or a leaf at a time by
+/// [`Walker::step`]. Children the ray enters are taken nearest first, ties by slot:
+/// one child is entered directly, the nearer of two is entered and the other
+/// pushed, three or more are pushed and the pushed entries sorted. Popped entries
+/// farther than the current `tmax` are dropped.
+struct Walker<const SIGNED: bool> {
+    r: RayConsts,
+    /// What boxes are compared with (see `node::ChildTest`); follows `tmax`.
+    limit: f32,
+    cur: Entry,
+    near: [f32; 8],
+    stack: Stack,
+}
+
+impl<const SIGNED: bool> Walker<SIGNED> {
+    #[inline(always)]
+    fn new(ray: &TraceRay, tmax: f32) -> Self {
+        Walker {
+            r: RayConsts::new(ray.origin, ray.direction, ray.tmin),
+            limit: Self::widen(tmax),
+            cur: Entry {
+                child: 0,
+                count: 0,
+                dist: ray.tmin,
+            },
+            near: [0.0; 8],
+            stack: Stack::new(),
+        }
+    }
+
+    #[inline(always)]
+    fn widen(t: f32) -> f32 {
+        if SIGNED { t } else { node::widen_tmax(t) }
+    }
+
+    /// Tests the current node, or visits the current leaf, and moves on; false when
+    /// the walk is over (nothing left, or `visit` said stop).
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn step<T: ChildTest>(
+        &mut self,
+        bvh: &Bvh,
+        tmax: &mut f32,
+        visit: &mut impl FnMut(u32, u32, &mut f32) -> bool,
+    ) -> bool {
+        if self.cur.count == 0 {
+            let node = &bvh.nodes[self.cur.child as usize];
+            // SAFETY: forwarded from the caller.
+            let mask = unsafe { T::test::<SIGNED>(node, &self.r, self.limit, &mut self.near) };
+            if mask != 0 {
+                let near = &self.near;
+                let entry = |slot: u32| Entry {
+                    child: node.child[slot as usize],
+                    count: node.count[slot as usize] as u32,
+                    dist: near[slot as usize],
+                };
+                let a = mask.trailing_zeros();
+                let rest = mask & (mask - 1);
+                if rest == 0 {
+                    self.cur = entry(a);
+                    return true;
                 }
+                // Ask for the children's memory now, so their cache misses overlap
+                // instead of queueing one after another.
+                let mut m = if PREFETCH { mask } else { 0 };
+                while m != 0 {
+                    let slot = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let c = node.child[slot] as usize;
+                    if node.inner & (1 << slot) != 0 {
+                        prefetch(bvh.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
+                    } else {
+                        prefetch(bvh.blocks.as_ptr().wrapping_add(c) as *const u8, 3);
+                    }
+                }
+                self.stack.make_room();
+                if rest & (rest - 1) == 0 {
+                    let (ea, eb) = (entry(a), entry(rest.trailing_zeros()));
+                    if eb.dist < ea.dist {
+                        self.stack.push(ea);
+                        self.cur = eb;
+                    } else {
+                        self.stack.push(eb);
+                        self.cur = ea;
+                    }
+                    return true;
+                }
+                // Pushed highest slot first, then sorted far to near (stable): the
+                // top is the nearest child, ties by lowest slot.
+                let base = self.stack.len;
+                let mut m = mask;
+                while m != 0 {
+                    let slot = 31 - m.leading_zeros();
+                    m &= !(1 << slot);
+                    self.stack.push(entry(slot));
+                }
+                self.stack.sort_top(base);
+                self.cur = self.stack.pop_unchecked();
+                return true;
+            }
+        } else {
+            if !visit(self.cur.child, self.cur.count, tmax) {
+                return false;
+            }
+            self.limit = Self::widen(*tmax);
+        }
+        loop {
+            match self.stack.pop() {
+                Some(e) if e.dist <= self.limit => {
+                    self.cur = e;
+                    return true;
+                }
+                Some(_) => {}
+                None => return false,
             }
         }
     }

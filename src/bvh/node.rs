@@ -83,11 +83,18 @@ pub struct WideNode {
 pub struct RayConsts {
     pub o: [f32; 3],
     pub inv: [f32; 3],
+    /// `inv · FAR_SCALE`: far distances computed with it are never below the exact
+    /// ones when they are not negative (Ize 2013).
+    pub inv_far: [f32; 3],
     /// Per axis, the plane row (in [`WideNode::planes`]) the ray enters and leaves by.
     pub near_row: [usize; 3],
     pub far_row: [usize; 3],
     pub tmin: f32,
 }
+
+/// `1 + 2^-20`: covers the relative error of the near distance (γ₃) and of the far
+/// distance with the scaled inverse (γ₄), with room to spare.
+pub const FAR_SCALE: f32 = 1.0 + 1.0 / (1 << 20) as f32;
 
 impl RayConsts {
     pub fn new(origin: glam::Vec3, direction: glam::Vec3, tmin: f32) -> RayConsts {
@@ -96,11 +103,19 @@ impl RayConsts {
         RayConsts {
             o: origin.to_array(),
             inv,
+            inv_far: inv.map(|x| x * FAR_SCALE),
             near_row: [0, 1, 2].map(|a| 2 * a + neg[a]),
             far_row: [0, 1, 2].map(|a| 2 * a + 1 - neg[a]),
             tmin,
         }
     }
+}
+
+/// The `tmax` the child test compares with: `tmax` widened like the far distances,
+/// so a box entered exactly at `tmax` is kept. Only for rays with `tmin >= 0`.
+#[inline(always)]
+pub fn widen_tmax(tmax: f32) -> f32 {
+    tmax * FAR_SCALE
 }
 
 /// `maxps` semantics: `a` if `a > b`, else `b` (so a NaN `a` gives `b`).
@@ -117,30 +132,92 @@ fn minps(a: f32, b: f32) -> f32 {
 
 /// The child test; `test` writes each child's entry distance into `near` and returns
 /// the mask of children the ray enters within `[tmin, tmax]`.
+///
+/// With `SIGNED = false` (rays with `tmin >= 0`) the far distances use
+/// [`RayConsts::inv_far`] and `tmax` must come through [`widen_tmax`]: distances
+/// behind the origin may then be off, which cannot matter when `tmin >= 0`. With
+/// `SIGNED = true` (any `tmin`) both distances are widened by `SLAB_SLACK` of their
+/// own magnitude, two more operations per plane.
 pub trait ChildTest {
     /// # Safety
     /// The CPU must support the implementation's instruction set.
-    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32;
+    unsafe fn test<const SIGNED: bool>(
+        node: &WideNode,
+        r: &RayConsts,
+        tmax: f32,
+        near: &mut [f32; 8],
+    ) -> u32;
+
+    /// The unsigned test for the rays of a packet whose bits are set in `rays`
+    /// (`tmax[k]` already widened): for each child slot, the rays that enter it
+    /// and the nearest of their entry distances (∞ when none). Returns the slots
+    /// some ray enters.
+    ///
+    /// # Safety
+    /// The CPU must support the implementation's instruction set.
+    #[inline(always)]
+    unsafe fn test_packet<const P: usize>(
+        node: &WideNode,
+        r: &[RayConsts; P],
+        rays: u32,
+        tmax: &[f32; P],
+        child_rays: &mut [u32; 8],
+        child_near: &mut [f32; 8],
+    ) -> u32 {
+        let mut near = [0f32; 8];
+        let mut union = 0;
+        *child_rays = [0; 8];
+        *child_near = [f32::INFINITY; 8];
+        let mut m = rays;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            // SAFETY: forwarded from the caller.
+            let hits = unsafe { Self::test::<false>(node, &r[k], tmax[k], &mut near) };
+            union |= hits;
+            let mut h = hits;
+            while h != 0 {
+                let slot = h.trailing_zeros() as usize;
+                h &= h - 1;
+                child_rays[slot] |= 1 << k;
+                child_near[slot] = minps(near[slot], child_near[slot]);
+            }
+        }
+        union
+    }
 }
 
 pub struct Scalar;
 
 impl ChildTest for Scalar {
     #[inline(always)]
-    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+    unsafe fn test<const SIGNED: bool>(
+        node: &WideNode,
+        r: &RayConsts,
+        tmax: f32,
+        near: &mut [f32; 8],
+    ) -> u32 {
         let mut mask = 0;
+        let inv_far = if SIGNED { r.inv } else { r.inv_far };
         for (i, out) in near.iter_mut().enumerate() {
             let mut tn = [0f32; 3];
             let mut tf = [0f32; 3];
             for a in 0..3 {
                 tn[a] = (node.planes[r.near_row[a]][i] - r.o[a]) * r.inv[a];
-                tf[a] = (node.planes[r.far_row[a]][i] - r.o[a]) * r.inv[a];
+                tf[a] = (node.planes[r.far_row[a]][i] - r.o[a]) * inv_far[a];
             }
-            let n = maxps(maxps(tn[0], tn[1]), tn[2]);
-            let f = minps(minps(tf[0], tf[1]), tf[2]);
-            // Widened; ±∞ stays as it is (∞ - ∞ is NaN, and min/max then keep n).
-            let n = maxps(minps(n - n.abs() * SLAB_SLACK, n), r.tmin);
-            let f = minps(maxps(f + f.abs() * SLAB_SLACK, f), tmax);
+            let (n, f) = if SIGNED {
+                let n = maxps(maxps(tn[0], tn[1]), tn[2]);
+                let f = minps(minps(tf[0], tf[1]), tf[2]);
+                // Widened; ±∞ stays as it is (∞ - ∞ is NaN, and min/max keep n).
+                let n = maxps(minps(n - n.abs() * SLAB_SLACK, n), r.tmin);
+                let f = minps(maxps(f + f.abs() * SLAB_SLACK, f), tmax);
+                (n, f)
+            } else {
+                let n = maxps(maxps(tn[0], tn[1]), maxps(tn[2], r.tmin));
+                let f = minps(minps(tf[0], tf[1]), minps(tf[2], tmax));
+                (n, f)
+            };
             *out = n;
             mask |= ((n <= f) as u32) << i;
         }
@@ -154,42 +231,144 @@ pub struct Avx2;
 #[cfg(target_arch = "x86_64")]
 impl ChildTest for Avx2 {
     #[inline(always)]
-    unsafe fn test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+    unsafe fn test<const SIGNED: bool>(
+        node: &WideNode,
+        r: &RayConsts,
+        tmax: f32,
+        near: &mut [f32; 8],
+    ) -> u32 {
         // SAFETY: the caller guarantees AVX2 (the BVH only takes this path after
         // `is_x86_feature_detected!("avx2")`).
-        unsafe { avx2_test(node, r, tmax, near) }
+        unsafe { avx2_test::<SIGNED>(node, r, tmax, near) }
     }
+
+    #[inline(always)]
+    unsafe fn test_packet<const P: usize>(
+        node: &WideNode,
+        r: &[RayConsts; P],
+        rays: u32,
+        tmax: &[f32; P],
+        child_rays: &mut [u32; 8],
+        child_near: &mut [f32; 8],
+    ) -> u32 {
+        // SAFETY: as above.
+        unsafe { avx2_packet(node, r, rays, tmax, child_rays, child_near) }
+    }
+}
+
+/// [`ChildTest::test_packet`] with the per-ray results kept in vectors: the child
+/// masks become per-slot ray bits with an and/or, the nearest distances a blend and
+/// a min, so no ray's answer goes through memory.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_packet<const P: usize>(
+    node: &WideNode,
+    r: &[RayConsts; P],
+    rays: u32,
+    tmax: &[f32; P],
+    child_rays: &mut [u32; 8],
+    child_near: &mut [f32; 8],
+) -> u32 {
+    use std::arch::x86_64::*;
+    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
+    let rows: [__m256; 6] =
+        std::array::from_fn(|k| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) });
+    let inf = _mm256_set1_ps(f32::INFINITY);
+    let mut cn = inf;
+    let mut cr = _mm256_setzero_si256();
+    let mut m = rays;
+    while m != 0 {
+        let k = m.trailing_zeros() as usize;
+        m &= m - 1;
+        let r = &r[k];
+        let mut tn = [_mm256_setzero_ps(); 3];
+        let mut tf = [_mm256_setzero_ps(); 3];
+        for a in 0..3 {
+            let oa = _mm256_set1_ps(r.o[a]);
+            tn[a] = _mm256_mul_ps(
+                _mm256_sub_ps(rows[r.near_row[a]], oa),
+                _mm256_set1_ps(r.inv[a]),
+            );
+            tf[a] = _mm256_mul_ps(
+                _mm256_sub_ps(rows[r.far_row[a]], oa),
+                _mm256_set1_ps(r.inv_far[a]),
+            );
+        }
+        let n = _mm256_max_ps(
+            _mm256_max_ps(tn[0], tn[1]),
+            _mm256_max_ps(tn[2], _mm256_set1_ps(r.tmin)),
+        );
+        let f = _mm256_min_ps(
+            _mm256_min_ps(tf[0], tf[1]),
+            _mm256_min_ps(tf[2], _mm256_set1_ps(tmax[k])),
+        );
+        let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(n, f);
+        cn = _mm256_min_ps(_mm256_blendv_ps(inf, n, hit), cn);
+        cr = _mm256_or_si256(
+            cr,
+            _mm256_and_si256(_mm256_castps_si256(hit), _mm256_set1_epi32(1 << k)),
+        );
+    }
+    let any = _mm256_cmpeq_epi32(cr, _mm256_setzero_si256());
+    let union = !(_mm256_movemask_ps(_mm256_castsi256_ps(any)) as u32) & 0xff;
+    let union = union & node.valid as u32;
+    // SAFETY: 8 u32s and 8 f32s; the unaligned stores write exactly those.
+    unsafe {
+        _mm256_storeu_si256(child_rays.as_mut_ptr() as *mut __m256i, cr);
+        _mm256_storeu_ps(child_near.as_mut_ptr(), cn);
+    }
+    union
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn avx2_test(node: &WideNode, r: &RayConsts, tmax: f32, near: &mut [f32; 8]) -> u32 {
+fn avx2_test<const SIGNED: bool>(
+    node: &WideNode,
+    r: &RayConsts,
+    tmax: f32,
+    near: &mut [f32; 8],
+) -> u32 {
     use std::arch::x86_64::*;
     // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
     let row = |k: usize| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) };
+    let inv_far = if SIGNED { r.inv } else { r.inv_far };
     let mut tn = [_mm256_setzero_ps(); 3];
     let mut tf = [_mm256_setzero_ps(); 3];
     for a in 0..3 {
         let oa = _mm256_set1_ps(r.o[a]);
-        let ia = _mm256_set1_ps(r.inv[a]);
-        tn[a] = _mm256_mul_ps(_mm256_sub_ps(row(r.near_row[a]), oa), ia);
-        tf[a] = _mm256_mul_ps(_mm256_sub_ps(row(r.far_row[a]), oa), ia);
+        tn[a] = _mm256_mul_ps(
+            _mm256_sub_ps(row(r.near_row[a]), oa),
+            _mm256_set1_ps(r.inv[a]),
+        );
+        tf[a] = _mm256_mul_ps(
+            _mm256_sub_ps(row(r.far_row[a]), oa),
+            _mm256_set1_ps(inv_far[a]),
+        );
     }
-    let sign = _mm256_set1_ps(-0.0);
-    let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
-    let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
-    let slab = _mm256_set1_ps(SLAB_SLACK);
-    let n = _mm256_min_ps(
-        _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab)),
-        n,
-    );
-    let f = _mm256_max_ps(
-        _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab)),
-        f,
-    );
-    let n = _mm256_max_ps(n, _mm256_set1_ps(r.tmin));
-    let f = _mm256_min_ps(f, _mm256_set1_ps(tmax));
+    let tmin = _mm256_set1_ps(r.tmin);
+    let tmax = _mm256_set1_ps(tmax);
+    let (n, f) = if SIGNED {
+        let sign = _mm256_set1_ps(-0.0);
+        let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
+        let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
+        let slab = _mm256_set1_ps(SLAB_SLACK);
+        let n = _mm256_min_ps(
+            _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab)),
+            n,
+        );
+        let f = _mm256_max_ps(
+            _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab)),
+            f,
+        );
+        (_mm256_max_ps(n, tmin), _mm256_min_ps(f, tmax))
+    } else {
+        (
+            _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), _mm256_max_ps(tn[2], tmin)),
+            _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), _mm256_min_ps(tf[2], tmax)),
+        )
+    };
     // SAFETY: `near` is 8 f32s; the unaligned store writes exactly those.
     unsafe { _mm256_storeu_ps(near.as_mut_ptr(), n) };
     let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(n, f)) as u32;

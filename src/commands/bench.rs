@@ -39,13 +39,20 @@ pub fn run(args: &BenchArgs, common: &Common) -> Result<(), Error> {
     let mut hits = 0;
     for _ in 0..args.repeat {
         let t = Instant::now();
-        hits = match args.query {
-            Query::Any => rays.par_iter().filter(|r| tracer.any(r).is_some()).count(),
-            _ => rays
-                .par_iter()
-                .filter(|r| tracer.closest(r).is_some())
-                .count(),
-        };
+        let any = args.query == Query::Any;
+        hits = rays
+            .par_chunks(256)
+            .map(|rs| {
+                let mut out = [None; 256];
+                let out = &mut out[..rs.len()];
+                if any {
+                    tracer.any_many(rs, out);
+                } else {
+                    tracer.closest_many(rs, out);
+                }
+                out.iter().filter(|h| h.is_some()).count()
+            })
+            .sum();
         times.push(t.elapsed().as_secs_f64());
         if !common.quiet {
             eprintln!("raypick bench: trace {:.4} s", times.last().unwrap());

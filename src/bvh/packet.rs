@@ -1,0 +1,217 @@
+//! Coherent rays (a pinhole camera's neighbouring pixels, an orthographic camera's)
+//! traced as one packet: each node is fetched once for the whole packet and tested
+//! against every ray still interested in it, so the node's memory latency and the
+//! traversal decisions are shared, and the independent per-ray tests pipeline.
+//!
+//! Only for closest-hit queries: the packet walks the tree in an order that suits
+//! the packet, not each ray's own near-to-far order, and the closest hit does not
+//! depend on the order (ties go to the lowest triangle id, and a box is dropped only
+//! when it lies beyond a ray's current hit), so every ray gets exactly the answer
+//! of [`Bvh::closest`]. `any` keeps each ray's own order.
+
+use super::node::{self, ChildTest, RayConsts};
+use super::{Bvh, Hit, TraceRay, hit};
+use crate::intersect::Kernel;
+
+/// Rays per packet.
+pub const PACKET: usize = 8;
+
+/// A child waiting on the packet's stack: what it is, which rays entered its box,
+/// and the nearest of their entry distances.
+#[derive(Clone, Copy, Debug)]
+struct Entry {
+    child: u32,
+    count: u32,
+    rays: u32,
+    dist: f32,
+}
+
+impl Bvh {
+    /// Whether `rays` are coherent enough to gain from a packet: all with
+    /// `tmin >= 0`, directions within about 6° of the first, and origins together
+    /// (the same point, or within 2% of the scene's size, as an orthographic
+    /// camera's neighbouring pixels are).
+    pub(super) fn coherent(&self, rays: &[TraceRay; PACKET]) -> bool {
+        let Some(root) = self.nodes.first() else {
+            return false;
+        };
+        let mut lo = glam::Vec3::splat(f32::INFINITY);
+        let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
+        for slot in 0..8 {
+            if root.valid & (1 << slot) != 0 {
+                let p = &root.planes;
+                lo = lo.min(glam::Vec3::new(p[0][slot], p[2][slot], p[4][slot]));
+                hi = hi.max(glam::Vec3::new(p[1][slot], p[3][slot], p[5][slot]));
+            }
+        }
+        let size = (hi - lo).length();
+        let r0 = &rays[0];
+        rays.iter().all(|r| {
+            r.tmin >= 0.0
+                && r.direction.dot(r0.direction) >= 0.995
+                && (r.origin == r0.origin || r.origin.distance(r0.origin) <= 0.02 * size)
+        })
+    }
+
+    /// [`Bvh::closest`] for a coherent packet (see [`Bvh::coherent`]).
+    pub(super) fn closest_packet<K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay; PACKET],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        match self.path {
+            #[cfg(target_arch = "x86_64")]
+            super::SimdPath::Avx2 => {
+                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
+                // said so (`build`, `set_simd_path`).
+                unsafe { self.packet_avx2(kernel, rays, accept, out) }
+            }
+            // SAFETY: the scalar test needs no CPU feature.
+            _ => unsafe { self.packet::<node::Scalar, K>(kernel, rays, accept, out) },
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn packet_avx2<K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay; PACKET],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        unsafe { self.packet::<node::Avx2, K>(kernel, rays, accept, out) }
+    }
+
+    /// The packet walk. Children are taken in order of the nearest entry distance
+    /// among the rays that entered them; a popped entry is dropped when it lies
+    /// beyond every one of its rays' current hits.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn packet<T: ChildTest, K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay; PACKET],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        let rc: [RayConsts; PACKET] = std::array::from_fn(|k| {
+            RayConsts::new(rays[k].origin, rays[k].direction, rays[k].tmin)
+        });
+        let p: [K::Prepared; PACKET] =
+            std::array::from_fn(|k| kernel.prepare(rays[k].origin, rays[k].direction));
+        let mut tmax: [f32; PACKET] = std::array::from_fn(|k| rays[k].tmax);
+        let mut limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(tmax[k]));
+        let mut best: [Option<Hit>; PACKET] = [None; PACKET];
+        let mut stack: Vec<Entry> = Vec::with_capacity(64);
+        let mut cur = Entry {
+            child: 0,
+            count: 0,
+            rays: (1 << PACKET) - 1,
+            dist: 0.0,
+        };
+        loop {
+            if cur.count == 0 {
+                let node = &self.nodes[cur.child as usize];
+                let mut child_rays = [0u32; 8];
+                let mut child_near = [0f32; 8];
+                // SAFETY: forwarded from the caller.
+                let union = unsafe {
+                    T::test_packet(
+                        node,
+                        &rc,
+                        cur.rays,
+                        &limit,
+                        &mut child_rays,
+                        &mut child_near,
+                    )
+                };
+                if union != 0 {
+                    let entry = |slot: usize| Entry {
+                        child: node.child[slot],
+                        count: node.count[slot] as u32,
+                        rays: child_rays[slot],
+                        dist: child_near[slot],
+                    };
+                    if union & (union - 1) == 0 {
+                        cur = entry(union.trailing_zeros() as usize);
+                        continue;
+                    }
+                    // Pushed highest slot first, then sorted far to near (stable).
+                    let base = stack.len();
+                    let mut u = union;
+                    while u != 0 {
+                        let slot = 31 - u.leading_zeros();
+                        u &= !(1 << slot);
+                        stack.push(entry(slot as usize));
+                    }
+                    for i in base + 1..stack.len() {
+                        let x = stack[i];
+                        let mut j = i;
+                        while j > base && stack[j - 1].dist < x.dist {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j] = x;
+                    }
+                    cur = stack.pop().expect("just pushed");
+                    continue;
+                }
+            } else {
+                let mut m = cur.rays;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let best = &mut best[k];
+                    self.leaf::<K>(
+                        &p[k],
+                        cur.child,
+                        cur.count,
+                        rays[k].tmin,
+                        &mut tmax[k],
+                        |lane, h, tmax| {
+                            let id = self.ids[lane];
+                            if !accept(id) {
+                                return true;
+                            }
+                            let better = match *best {
+                                None => true,
+                                Some(b) => h.t < b.t || (h.t == b.t && id < b.triangle),
+                            };
+                            if better {
+                                *best = Some(hit(h, id));
+                                *tmax = h.t;
+                            }
+                            true
+                        },
+                    );
+                    limit[k] = node::widen_tmax(tmax[k]);
+                }
+            }
+            loop {
+                let Some(mut e) = stack.pop() else {
+                    out.copy_from_slice(&best);
+                    return;
+                };
+                // Keep only the rays whose hit may still lie in the box.
+                let mut m = e.rays;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if e.dist > limit[k] {
+                        e.rays &= !(1 << k);
+                    }
+                }
+                if e.rays != 0 {
+                    cur = e;
+                    break;
+                }
+            }
+        }
+    }
+}
