@@ -8,6 +8,7 @@
 //! triangles (a degenerate, deep tree), an empty scene.
 
 use glam::Vec3;
+use raypick::bvh::packet::PACKET;
 use raypick::bvh::{BuildQuality, Bvh, SimdPath, TraceRay, brute};
 use raypick::intersect::{Seed, Watertight};
 use raypick::random::SplitMix64;
@@ -123,7 +124,166 @@ fn check(scene: &Scene, rays: &[TraceRay], quality: BuildQuality) -> usize {
             );
         }
     }
+    check_batches(&mut bvh, rays);
     hits
+}
+
+/// `closest_many` and `any_many` (lockstep groups, packets for coherent groups) give
+/// exactly the per-ray answers, on every path, and with culling through `accept`.
+fn check_batches(bvh: &mut Bvh, rays: &[TraceRay]) {
+    let odd = |t: u32| t % 2 == 1;
+    for &p in &paths() {
+        assert!(bvh.set_simd_path(p));
+        let mut out = vec![None; rays.len()];
+        bvh.closest_many(Watertight, rays, |_| true, &mut out);
+        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
+            assert_eq!(
+                *got,
+                bvh.closest(Watertight, ray, |_| true),
+                "closest_many, ray {k}, {p:?}"
+            );
+        }
+        bvh.closest_many(Seed, rays, odd, &mut out);
+        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
+            assert_eq!(
+                *got,
+                bvh.closest(Seed, ray, odd),
+                "closest_many (seed, odd), ray {k}, {p:?}"
+            );
+        }
+        bvh.any_many(Watertight, rays, |_| true, &mut out);
+        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
+            assert_eq!(
+                *got,
+                bvh.any(Watertight, ray, |_| true),
+                "any_many, ray {k}, {p:?}"
+            );
+        }
+        bvh.any_many(Watertight, rays, odd, &mut out);
+        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
+            assert_eq!(
+                *got,
+                bvh.any(Watertight, ray, odd),
+                "any_many (odd), ray {k}, {p:?}"
+            );
+        }
+    }
+}
+
+/// Pinhole and orthographic camera rays: coherent groups take the packet path.
+fn camera_rays(n: usize, eye: Vec3, ortho: bool) -> Vec<TraceRay> {
+    let target = Vec3::splat(0.5);
+    let fwd = (target - eye).normalize();
+    let up = if fwd.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
+    let right = fwd.cross(up).normalize();
+    let up = right.cross(fwd);
+    let mut out = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (x, y) = (
+                (i as f32 + 0.5) / n as f32 - 0.5,
+                (j as f32 + 0.5) / n as f32 - 0.5,
+            );
+            let (origin, direction) = if ortho {
+                (eye + (right * x + up * y) * 0.15, fwd)
+            } else {
+                (eye, (fwd + (right * x + up * y) * 0.1).normalize())
+            };
+            out.push(TraceRay {
+                origin,
+                direction,
+                tmin: 0.0,
+                tmax: f32::INFINITY,
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn camera_packets_match_brute_force() {
+    let s = scene(soup(4000, 1.0, 0.06, 21));
+    for (eye, ortho) in [
+        (Vec3::new(0.5, 0.6, 2.5), false),
+        (Vec3::new(-1.5, 0.5, 0.5), false),
+        (Vec3::new(0.5, 0.5, -2.0), true),
+        // Axis-aligned orthographic rays: zero direction components.
+        (Vec3::new(0.5, 3.0, 0.5), true),
+    ] {
+        let mut r = camera_rays(48, eye, ortho);
+        // Some rays with a finite tmax, and one group mixing tmin signs.
+        for (k, ray) in r.iter_mut().enumerate() {
+            if k % 7 == 3 {
+                ray.tmax = 2.2;
+            }
+            if k == 10 {
+                ray.tmin = -1.0;
+            }
+        }
+        let mut bvh = Bvh::build(&s, BuildQuality::Fastest);
+        let packets = r
+            .chunks(PACKET)
+            .filter(|g| bvh.coherent((*g).try_into().unwrap()))
+            .count();
+        assert!(
+            packets * 10 >= r.len() / PACKET * 9,
+            "mostly packets: {packets}"
+        );
+        let mut out = vec![None; r.len()];
+        for &p in &paths() {
+            assert!(bvh.set_simd_path(p));
+            bvh.closest_many(Watertight, &r, |_| true, &mut out);
+            let mut hits = 0;
+            for (k, (ray, got)) in r.iter().zip(&out).enumerate() {
+                assert_eq!(
+                    *got,
+                    brute::closest(Watertight, &s, ray),
+                    "camera ray {k}, {p:?}"
+                );
+                hits += got.is_some() as usize;
+            }
+            assert!(
+                hits > r.len() / 8,
+                "the cameras should see the soup: {hits}"
+            );
+        }
+        check_batches(&mut bvh, &r);
+    }
+}
+
+/// More coincident triangles than one leaf child can count (65,535): the leaf is
+/// spread over extra nodes, and none is lost.
+#[test]
+fn a_leaf_larger_than_a_node_can_count_is_split() {
+    let t = [
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(1.0, 0.0, 0.0),
+        Vec3::new(0.0, 1.0, 0.0),
+    ];
+    let mut tris = vec![t; 70_000];
+    tris.push(t.map(|p| p + Vec3::new(3.0, 0.0, 0.0)));
+    let s = scene(tris);
+    let bvh = Bvh::build(&s, BuildQuality::Fastest);
+    assert_eq!(bvh.len(), 70_001);
+    let ray = TraceRay {
+        origin: Vec3::new(0.25, 0.25, 1.0),
+        direction: Vec3::new(0.0, 0.0, -1.0),
+        tmin: 0.0,
+        tmax: f32::INFINITY,
+    };
+    let mut out = Vec::new();
+    bvh.all(Watertight, &ray, |_| true, &mut out);
+    assert_eq!(out.len(), 70_000);
+    let h = bvh.closest(Watertight, &ray, |t| t == 69_999).expect("hit");
+    assert_eq!(h.triangle, 69_999);
+    let far = TraceRay {
+        origin: Vec3::new(3.25, 0.25, 1.0),
+        ..ray
+    };
+    assert_eq!(
+        bvh.closest(Watertight, &far, |_| true).map(|h| h.triangle),
+        Some(70_000)
+    );
 }
 
 #[test]

@@ -19,7 +19,7 @@ use crate::intersect::{Kernel, TriBlock, TriangleHit};
 use crate::scene::Scene;
 pub mod collapse;
 pub mod node;
-mod packet;
+pub mod packet;
 
 use glam::Vec3;
 pub use node::SimdPath;

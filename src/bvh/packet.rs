@@ -31,7 +31,7 @@ impl Bvh {
     /// `tmin >= 0`, directions within about 6° of the first, and origins together
     /// (the same point, or within 2% of the scene's size, as an orthographic
     /// camera's neighbouring pixels are).
-    pub(super) fn coherent(&self, rays: &[TraceRay; PACKET]) -> bool {
+    pub fn coherent(&self, rays: &[TraceRay; PACKET]) -> bool {
         let Some(root) = self.nodes.first() else {
             return false;
         };

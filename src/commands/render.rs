@@ -17,6 +17,7 @@ use crate::cli::{Common, RenderArgs};
 use crate::output::exr::channels::{self, Channel, Layout, PixelSample};
 use crate::output::exr::{self, PassImage};
 use crate::output::png::{Pass, Preview};
+use crate::rays::Ray;
 use crate::rays::camera::Camera;
 use crate::scene::Scene;
 use crate::surface::{self, AttributeSet};
@@ -192,14 +193,29 @@ pub fn render_bands(
     let mut row = 0u64;
     while row < camera.height as u64 {
         let end = (row + rows_per_band).min(camera.height as u64);
-        let samples: Vec<PixelSample> = ((row * width) as usize..(end * width) as usize)
-            .into_par_iter()
-            .with_min_len(256)
-            .map(|i| {
-                let (x, y) = camera.pixel_of(i as u64);
-                sample(tracer, camera, &needs, x, y)
-            })
-            .collect();
+        // Groups of neighbouring pixels, traced together (coherent rays go as
+        // packets, see `Tracer::closest_many`).
+        const GROUP: usize = 64;
+        let (first, last) = ((row * width) as usize, (end * width) as usize);
+        let mut samples = vec![PixelSample::MISS; last - first];
+        samples
+            .par_chunks_mut(GROUP)
+            .enumerate()
+            .for_each(|(g, out)| {
+                let start = first + g * GROUP;
+                let rays: Vec<Ray> = (start..start + out.len())
+                    .map(|i| {
+                        let (x, y) = camera.pixel_of(i as u64);
+                        camera.ray(x, y)
+                    })
+                    .collect();
+                let mut hits = [None; GROUP];
+                let hits = &mut hits[..out.len()];
+                tracer.closest_many(&rays, hits);
+                for ((o, ray), hit) in out.iter_mut().zip(&rays).zip(hits.iter()) {
+                    *o = sample_hit(tracer, camera, &needs, ray, *hit);
+                }
+            });
         sink(&samples);
         row = end;
         progress.update(row, camera.height as u64);
@@ -209,7 +225,18 @@ pub fn render_bands(
 /// What the ray of pixel (x, y) finds.
 pub fn sample(tracer: &Tracer, camera: &Camera, needs: &Needs, x: u32, y: u32) -> PixelSample {
     let ray = camera.ray(x, y);
-    let Some(hit) = tracer.closest(&ray) else {
+    sample_hit(tracer, camera, needs, &ray, tracer.closest(&ray))
+}
+
+/// The sample of `ray` given its closest hit.
+fn sample_hit(
+    tracer: &Tracer,
+    camera: &Camera,
+    needs: &Needs,
+    ray: &Ray,
+    hit: Option<crate::bvh::Hit>,
+) -> PixelSample {
+    let Some(hit) = hit else {
         return PixelSample::MISS;
     };
     let s = surface::evaluate(tracer.scene, &hit, ray.direction, &needs.attributes);

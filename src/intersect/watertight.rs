@@ -197,3 +197,73 @@ fn sse_block(r: &ShearedRay, block: &TriBlock, lanes: u32, tmin: f32, tmax: f32)
         out
     }
 }
+
+#[cfg(test)]
+mod block_tests {
+    use super::*;
+    use crate::random::SplitMix64;
+
+    /// The SSE block test answers exactly what the scalar test answers lane by lane:
+    /// random triangles and rays, and rays through the vertices and edge midpoints of
+    /// a grid (edge functions of exactly zero, handed to the scalar test).
+    #[test]
+    fn block_test_is_bit_identical_to_the_scalar_test() {
+        let mut rng = SplitMix64::new(7);
+        let mut v = || Vec3::new(rng.f32(), rng.f32(), rng.f32());
+        let mut cases = Vec::new();
+        for _ in 0..3000 {
+            let mut block = TriBlock::default();
+            for lane in 0..4 {
+                let c = v();
+                block.set(lane, &[c, c + (v() - 0.5) * 0.6, c + (v() - 0.5) * 0.6]);
+            }
+            // Aimed near one lane's triangle, so lanes hit often.
+            let o = v() * 3.0 - 1.0;
+            let [a, b, c] = block.triangle(cases.len() % 4);
+            let aim = (a + b + c) / 3.0 + (v() - 0.5) * 0.2;
+            cases.push((block, o, (aim - o).normalize()));
+        }
+        // A grid of right triangles, rays straight down through vertices and edges.
+        for k in 0..400 {
+            let (i, j) = ((k % 20) as f32 * 0.5, (k / 20) as f32 * 0.5);
+            let mut block = TriBlock::default();
+            let p = |a: f32, b: f32| Vec3::new(a, b, 0.0);
+            block.set(0, &[p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)]);
+            block.set(1, &[p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)]);
+            block.set(2, &[p(0.0, 0.0), p(0.0, 1.0), p(-1.0, 0.0)]);
+            block.set(3, &[p(0.0, 0.0), p(-1.0, 0.0), p(0.0, -1.0)]);
+            cases.push((
+                block,
+                Vec3::new(i - 2.0, j - 2.0, 1.0),
+                Vec3::new(0.0, 0.0, -1.0),
+            ));
+        }
+        let mut hits = 0;
+        for (n, (block, o, d)) in cases.iter().enumerate() {
+            let r = Watertight.prepare(*o, *d);
+            let lanes = [0xf, 0x7, 0x1, 0xa][n % 4];
+            let (tmin, tmax) = if n % 5 == 0 {
+                (0.5, 2.0)
+            } else {
+                (0.0, f32::INFINITY)
+            };
+            let got = Watertight::intersect_block(&r, block, lanes, tmin, tmax);
+            for lane in 0..4 {
+                let want = (lanes & (1 << lane) != 0)
+                    .then(|| Watertight::intersect(&r, &block.triangle(lane), tmin, tmax))
+                    .flatten();
+                let have = (got.mask & (1 << lane) != 0).then(|| TriangleHit {
+                    t: got.t[lane],
+                    u: got.u[lane],
+                    v: got.v[lane],
+                });
+                let bits = |h: Option<TriangleHit>| {
+                    h.map(|h| (h.t.to_bits(), h.u.to_bits(), h.v.to_bits()))
+                };
+                assert_eq!(bits(have), bits(want), "case {n}, lane {lane}");
+                hits += want.is_some() as usize;
+            }
+        }
+        assert!(hits > 600, "the cases should hit: {hits}");
+    }
+}
