@@ -4,7 +4,9 @@
 //! (../shared/HAZARDS.md), so the text is prepared before tobj sees it, keeping line
 //! numbers intact: UTF-16 and BOMs are decoded, invalid UTF-8 is replaced, backslash
 //! continuations are joined, `l` and `p` elements and `usemtl` without a name are
-//! blanked (lines and points are counted, not triangulated). tobj then parses with
+//! blanked (lines and points are counted, not triangulated). The clean-up runs in
+//! parallel over blocks of whole lines, and a file that needs no change is handed
+//! to tobj as read, without a copy. tobj then parses with
 //! `triangulate: false`, and raypick fans each polygon itself so every triangle keeps
 //! the id of the face it came from. Objects and groups become meshes (a `usemtl`
 //! switch inside a group stays in the same mesh). A missing .mtl is a warning.
@@ -14,6 +16,8 @@
 use super::{Attribute, AttributeKind, NONE, Part, Scene, TriangleSource};
 use crate::Error;
 use glam::Vec3;
+use rayon::prelude::*;
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -21,7 +25,7 @@ use std::path::Path;
 pub fn load(path: &Path) -> Result<Scene, Error> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let mut warnings = Vec::new();
-    let text = decode_text(&bytes, &mut warnings);
+    let text = decode_owned(bytes, &mut warnings);
     let cleaned = clean(&text);
     for w in &cleaned.warnings {
         warnings.push(w.clone());
@@ -196,6 +200,17 @@ pub(crate) fn decode_text(bytes: &[u8], warnings: &mut Vec<String>) -> String {
     }
 }
 
+/// [`decode_text`] that keeps the bytes' memory when they are UTF-8 already.
+fn decode_owned(mut bytes: Vec<u8>, warnings: &mut Vec<String>) -> String {
+    if bytes.starts_with(&[0xFE, 0xFF]) || bytes.starts_with(&[0xFF, 0xFE]) {
+        return decode_text(&bytes, warnings);
+    }
+    if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        bytes.drain(..3);
+    }
+    String::from_utf8(bytes).unwrap_or_else(|e| lossy(e.as_bytes(), warnings))
+}
+
 fn lossy(bytes: &[u8], warnings: &mut Vec<String>) -> String {
     match std::str::from_utf8(bytes) {
         Ok(s) => s.to_string(),
@@ -206,105 +221,219 @@ fn lossy(bytes: &[u8], warnings: &mut Vec<String>) -> String {
     }
 }
 
-/// Which attribute slots (`v/vt/vn`) each `f` line fills, in file order (the order
-/// of tobj's faces). tobj gives a face without vt/vn the indices of another vertex
-/// whenever the file has any vt/vn at all, so these flags decide per face whether
-/// its texture coordinates and normals are real.
-fn face_slots(text: &str) -> Vec<[bool; 2]> {
-    let mut out = Vec::new();
-    for line in text.lines() {
-        let mut words = line.split_whitespace();
-        if words.next() != Some("f") {
-            continue;
-        }
-        let corners: Vec<Vec<&str>> = words.map(|w| w.split('/').collect()).collect();
-        let all = |slot: usize| {
-            !corners.is_empty()
-                && corners
-                    .iter()
-                    .all(|c| c.get(slot).is_some_and(|s| !s.is_empty()))
-        };
-        out.push([all(1), all(2)]);
+/// Which attribute slots (`vt`, `vn`) a face fills in all of its corners, from the
+/// words after its `f`. tobj gives a face without vt/vn the indices of another
+/// vertex whenever the file has any vt/vn at all, so these flags decide per face
+/// whether its texture coordinates and normals are real.
+fn face_slot<'a>(corners: impl Iterator<Item = &'a str>) -> [bool; 2] {
+    let (mut any, mut tc, mut n) = (false, true, true);
+    for corner in corners {
+        any = true;
+        let mut slots = corner.split('/').skip(1);
+        tc &= slots.next().is_some_and(|s| !s.is_empty());
+        n &= slots.next().is_some_and(|s| !s.is_empty());
     }
-    out
+    [any && tc, any && n]
 }
 
-struct Cleaned {
-    text: String,
+struct Cleaned<'a> {
+    /// The text tobj parses (the input itself when nothing needed changing).
+    text: Cow<'a, str>,
+    /// [`face_slot`] of each `f` line, in file order (the order of tobj's faces).
     faces: Vec<[bool; 2]>,
     lines: usize,
     points: usize,
     warnings: Vec<String>,
 }
 
-/// Prepares OBJ text for tobj, one output line per input line.
-fn clean(text: &str) -> Cleaned {
-    let (mut coloured, mut plain) = (0usize, 0usize);
-    for line in text.lines() {
-        let mut w = line.split_whitespace();
-        if w.next() == Some("v") {
-            match w.count() {
-                6 | 7 => coloured += 1,
-                _ => plain += 1,
+/// Bytes per block of text cleaned in parallel.
+const BLOCK: usize = 1 << 20;
+
+/// Prepares OBJ text for tobj, one output line per input line. The text is cut
+/// into blocks of whole lines (never inside a `\` continuation) that are cleaned
+/// in parallel; the result is the same as cleaning it in one piece.
+fn clean(text: &str) -> Cleaned<'_> {
+    let blocks = split_blocks(text, BLOCK);
+    let run =
+        |strip: bool| -> Vec<Block> { blocks.par_iter().map(|b| clean_block(b, strip)).collect() };
+    // Colours are stripped only when some vertices have them and others do not,
+    // which the first run counts; it is redone in that (rare) case.
+    let mut parts = run(false);
+    let coloured: usize = parts.iter().map(|p| p.coloured).sum();
+    let plain: usize = parts.iter().map(|p| p.plain).sum();
+    let strip_colours = coloured > 0 && plain > 0;
+    if strip_colours {
+        parts = run(true);
+    }
+    let mut warnings = Vec::new();
+    for _ in 0..parts.iter().map(|p| p.empty_usemtl).sum::<usize>() {
+        warnings.push("a usemtl without a material name was ignored".into());
+    }
+    if strip_colours {
+        warnings.push("only some vertices have colours; color_0 dropped".into());
+    }
+    let text = if parts.iter().all(|p| p.text.is_none()) {
+        Cow::Borrowed(text)
+    } else {
+        let len = parts
+            .iter()
+            .zip(&blocks)
+            .map(|(p, b)| p.text.as_ref().map_or(b.len(), String::len))
+            .sum();
+        let mut out = String::with_capacity(len);
+        for (p, b) in parts.iter().zip(&blocks) {
+            out.push_str(p.text.as_deref().unwrap_or(b));
+        }
+        Cow::Owned(out)
+    };
+    let mut faces = Vec::with_capacity(parts.iter().map(|p| p.faces.len()).sum());
+    for p in &parts {
+        faces.extend_from_slice(&p.faces);
+    }
+    Cleaned {
+        text,
+        faces,
+        lines: parts.iter().map(|p| p.lines).sum(),
+        points: parts.iter().map(|p| p.points).sum(),
+        warnings,
+    }
+}
+
+/// Cuts `text` into pieces of about `size` bytes, each ending just after a line
+/// break whose line is not continued with `\` (or at the end of the text).
+fn split_blocks(text: &str, size: usize) -> Vec<&str> {
+    let bytes = text.as_bytes();
+    let mut blocks = Vec::with_capacity(bytes.len() / size + 1);
+    let mut start = 0;
+    while start < bytes.len() {
+        let mut end = start + size;
+        loop {
+            if end >= bytes.len() {
+                end = bytes.len();
+                break;
+            }
+            match bytes[end..].iter().position(|&b| b == b'\n') {
+                None => {
+                    end = bytes.len();
+                    break;
+                }
+                Some(i) => {
+                    let nl = end + i;
+                    end = nl + 1;
+                    let body = &bytes[..nl];
+                    let body = body.strip_suffix(b"\r").unwrap_or(body);
+                    if !body.ends_with(b"\\") {
+                        break;
+                    }
+                }
             }
         }
+        blocks.push(&text[start..end]);
+        start = end;
     }
-    let strip_colours = coloured > 0 && plain > 0;
+    blocks
+}
+
+/// One block of [`clean`]'s work.
+struct Block {
+    /// The cleaned text, or None when it equals the input.
+    text: Option<String>,
+    faces: Vec<[bool; 2]>,
+    lines: usize,
+    points: usize,
+    empty_usemtl: usize,
+    /// `v` lines with 6 or 7 numbers (colours), and with any other count.
+    coloured: usize,
+    plain: usize,
+}
+
+fn clean_block(text: &str, strip_colours: bool) -> Block {
+    let mut b = Block {
+        text: None,
+        faces: Vec::new(),
+        lines: 0,
+        points: 0,
+        empty_usemtl: 0,
+        coloured: 0,
+        plain: 0,
+    };
+    // Vertex colours are counted on the raw lines, before continuations are joined.
+    let count_colours = |b: &mut Block, mut words: std::str::SplitWhitespace| {
+        if words.next() == Some("v") {
+            match words.count() {
+                6 | 7 => b.coloured += 1,
+                _ => b.plain += 1,
+            }
+        }
+    };
     let mut out = String::with_capacity(text.len() + 16);
-    let mut lines = 0;
-    let mut points = 0;
-    let mut warnings = Vec::new();
     let mut pending = String::new();
     let mut blanks = 0usize;
-    let pieces: Vec<&str> = text.split('\n').collect();
-    let last = pieces.len() - 1;
-    for (i, raw) in pieces.into_iter().enumerate() {
-        if i == last && raw.is_empty() {
+    let mut pieces = text.split('\n').peekable();
+    while let Some(raw) = pieces.next() {
+        if raw.is_empty() && pieces.peek().is_none() {
             break;
         }
         let raw = raw.strip_suffix('\r').unwrap_or(raw);
         if let Some(body) = raw.strip_suffix('\\') {
+            count_colours(&mut b, raw.split_whitespace());
             pending.push_str(body);
             pending.push(' ');
             blanks += 1;
             continue;
         }
-        pending.push_str(raw);
-        let line = std::mem::take(&mut pending);
+        // A continuation always leaves something pending, so `blanks == 0` means
+        // the line is `raw` itself.
+        let line: &str = if blanks == 0 {
+            raw
+        } else {
+            count_colours(&mut b, raw.split_whitespace());
+            pending.push_str(raw);
+            &pending
+        };
         let mut words = line.split_whitespace();
-        match words.next() {
+        let first = words.next();
+        if blanks == 0 && first == Some("v") {
+            match words.clone().count() {
+                6 | 7 => b.coloured += 1,
+                _ => b.plain += 1,
+            }
+        }
+        match first {
             Some("l") => {
-                lines += words.count().saturating_sub(1);
+                b.lines += words.count().saturating_sub(1);
             }
-            Some("p") => points += words.count(),
-            Some("usemtl") if words.next().is_none() => {
-                warnings.push("a usemtl without a material name was ignored".into());
-            }
+            Some("p") => b.points += words.count(),
+            Some("usemtl") if words.clone().next().is_none() => b.empty_usemtl += 1,
             Some("v") if strip_colours => {
-                let nums: Vec<&str> = words.collect();
-                let keep = if nums.len() >= 6 { 3 } else { nums.len() };
-                out.push_str("v ");
-                out.push_str(&nums[..keep].join(" "));
+                let n = words.clone().count();
+                let keep = if n >= 6 { 3 } else { n };
+                out.push('v');
+                out.push(' ');
+                for (i, w) in words.take(keep).enumerate() {
+                    if i > 0 {
+                        out.push(' ');
+                    }
+                    out.push_str(w);
+                }
             }
-            _ => out.push_str(&line),
+            Some("f") => {
+                b.faces.push(face_slot(words));
+                out.push_str(line);
+            }
+            _ => out.push_str(line),
         }
         out.push('\n');
         for _ in 0..blanks {
             out.push('\n');
         }
         blanks = 0;
+        pending.clear();
     }
-    if strip_colours {
-        warnings.push("only some vertices have colours; color_0 dropped".into());
+    if out != text {
+        b.text = Some(out);
     }
-    let faces = face_slots(&out);
-    Cleaned {
-        text: out,
-        faces,
-        lines,
-        points,
-        warnings,
-    }
+    b
 }
 
 /// Fans tobj's polygons into the scene, one part per (mesh, material).
@@ -462,6 +591,143 @@ mod tests {
         assert_eq!(c.points, 1);
         assert!(c.text.contains("f 1   2 3"));
         assert_eq!(c.warnings.len(), 1);
+    }
+
+    /// The clean-up as one sequential pass (how it was written before it ran in
+    /// parallel blocks): the reference the block-wise version must match.
+    fn clean_in_one_piece(text: &str) -> (String, Vec<[bool; 2]>, usize, usize, Vec<String>) {
+        let (mut coloured, mut plain) = (0usize, 0usize);
+        for line in text.lines() {
+            let mut w = line.split_whitespace();
+            if w.next() == Some("v") {
+                match w.count() {
+                    6 | 7 => coloured += 1,
+                    _ => plain += 1,
+                }
+            }
+        }
+        let strip_colours = coloured > 0 && plain > 0;
+        let (mut out, mut lines, mut points) = (String::new(), 0, 0);
+        let mut warnings = Vec::new();
+        let (mut pending, mut blanks) = (String::new(), 0usize);
+        let pieces: Vec<&str> = text.split('\n').collect();
+        let last = pieces.len() - 1;
+        for (i, raw) in pieces.into_iter().enumerate() {
+            if i == last && raw.is_empty() {
+                break;
+            }
+            let raw = raw.strip_suffix('\r').unwrap_or(raw);
+            if let Some(body) = raw.strip_suffix('\\') {
+                pending.push_str(body);
+                pending.push(' ');
+                blanks += 1;
+                continue;
+            }
+            pending.push_str(raw);
+            let line = std::mem::take(&mut pending);
+            let mut words = line.split_whitespace();
+            match words.next() {
+                Some("l") => lines += words.count().saturating_sub(1),
+                Some("p") => points += words.count(),
+                Some("usemtl") if words.next().is_none() => {
+                    warnings.push("a usemtl without a material name was ignored".into());
+                }
+                Some("v") if strip_colours => {
+                    let nums: Vec<&str> = words.collect();
+                    let keep = if nums.len() >= 6 { 3 } else { nums.len() };
+                    out.push_str("v ");
+                    out.push_str(&nums[..keep].join(" "));
+                }
+                _ => out.push_str(&line),
+            }
+            out.push('\n');
+            for _ in 0..blanks {
+                out.push('\n');
+            }
+            blanks = 0;
+        }
+        if strip_colours {
+            warnings.push("only some vertices have colours; color_0 dropped".into());
+        }
+        let mut faces = Vec::new();
+        for line in out.lines() {
+            let mut words = line.split_whitespace();
+            if words.next() != Some("f") {
+                continue;
+            }
+            let corners: Vec<Vec<&str>> = words.map(|w| w.split('/').collect()).collect();
+            let all = |slot: usize| {
+                !corners.is_empty()
+                    && corners
+                        .iter()
+                        .all(|c| c.get(slot).is_some_and(|s| !s.is_empty()))
+            };
+            faces.push([all(1), all(2)]);
+        }
+        (out, faces, lines, points, warnings)
+    }
+
+    #[test]
+    fn cleaning_in_blocks_equals_cleaning_in_one_piece() {
+        let texts = [
+            "",
+            "\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1/1 2/2 3/3\r\n",
+            "v 0 0 0 1 0 0\nv 1 0 0\nv 0 1 0 0 1 0 1\nf 1//1 2//2 3//3\nf 1/2/3 2/3/4 3/4/5",
+            "f 1 \\\n 2 3\nl 1 2 3\np 1 2\nusemtl\nusemtl  \r\nusemtl red\nf\nf 1/ 2/ 3/\n",
+            "v 1 2 \\\n3 4 5 6\nv 1 2 3\n\\\n\\\r\n\nf 1 2 3 \\",
+            "v 0 0 0 1 1 1\nv 1 0 0 1 1 1\nf 1 2 3\n\u{a0}v 1 2 3\nf\u{3000}1 2 3\n# é\n",
+            "o a\ng b\nf 1/1/1 2/2/2 3/3/3 4/4/4\n\n\n",
+        ];
+        for text in texts {
+            let (out, faces, lines, points, warnings) = clean_in_one_piece(text);
+            for size in [1, 2, 3, 5, 8, 13, BLOCK] {
+                let blocks = split_blocks(text, size);
+                assert_eq!(blocks.concat(), text);
+                for b in &blocks[..blocks.len().saturating_sub(1)] {
+                    let body = b.strip_suffix('\n').expect("blocks end after a line break");
+                    assert!(!body.strip_suffix('\r').unwrap_or(body).ends_with('\\'));
+                }
+                let parts: Vec<Block> = blocks.iter().map(|b| clean_block(b, false)).collect();
+                let strip =
+                    parts.iter().any(|p| p.coloured > 0) && parts.iter().any(|p| p.plain > 0);
+                let parts: Vec<Block> = blocks.iter().map(|b| clean_block(b, strip)).collect();
+                let joined: String = parts
+                    .iter()
+                    .zip(&blocks)
+                    .map(|(p, b)| p.text.as_deref().unwrap_or(b))
+                    .collect();
+                assert_eq!(joined, out, "{text:?} in blocks of {size}");
+                let f: Vec<[bool; 2]> = parts.iter().flat_map(|p| p.faces.clone()).collect();
+                assert_eq!(f, faces, "{text:?}");
+                assert_eq!(parts.iter().map(|p| p.lines).sum::<usize>(), lines);
+                assert_eq!(parts.iter().map(|p| p.points).sum::<usize>(), points);
+            }
+            let c = clean(text);
+            assert_eq!(&*c.text, out);
+            assert!(matches!(c.text, Cow::Borrowed(_)) == (out == text));
+            assert_eq!(
+                (c.faces, c.lines, c.points, c.warnings),
+                (faces, lines, points, warnings)
+            );
+        }
+    }
+
+    #[test]
+    fn utf8_text_keeps_its_memory_and_drops_a_bom() {
+        let mut w = Vec::new();
+        assert_eq!(
+            decode_owned(b"\xEF\xBB\xBFv 1 2 3\n".to_vec(), &mut w),
+            "v 1 2 3\n"
+        );
+        assert_eq!(decode_owned(b"v \xFF\n".to_vec(), &mut w), "v \u{FFFD}\n");
+        assert_eq!(w.len(), 1);
+        let mut b = vec![0xFF, 0xFE];
+        for u in "f 1 2 3".encode_utf16() {
+            b.extend_from_slice(&u.to_le_bytes());
+        }
+        assert_eq!(decode_owned(b, &mut w), "f 1 2 3");
     }
 
     #[test]
