@@ -908,3 +908,136 @@ fn regression_a_co_process_gets_each_answer_before_sending_the_next_ray() {
         assert!(child.wait().unwrap().success());
     }
 }
+
+#[test]
+fn a_bad_mesh_ends_the_run_at_once_while_the_rays_are_still_coming() {
+    // The rays are read on a thread of their own from the start; one blocked on a
+    // stdin that stays open must not keep the process alive, and the mesh error
+    // comes first even when the rays are bad too.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.obj");
+    std::fs::write(&bad, "v 0 0 0\nf 1 2 3\n").unwrap();
+    for threads in ["1", "2"] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_raypick"))
+            .args(["--threads", threads, "cast"])
+            .arg(&bad)
+            .stdin(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(b"ox,oy,oz,dx,dy\n").unwrap();
+        stdin.flush().unwrap();
+        let started = std::time::Instant::now();
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            assert!(
+                started.elapsed() < std::time::Duration::from_secs(20),
+                "raypick waits for stdin after a bad mesh"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        };
+        drop(stdin);
+        assert_eq!(status.code(), Some(2));
+        let mut err = String::new();
+        std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+        assert!(err.contains("bad.obj") && !err.contains("\"dz\""), "{err}");
+    }
+}
+
+#[test]
+fn line_numbers_survive_bom_crlf_comments_blanks_and_quotes() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    // Enough rays for several chunks, so that lines are cut where chunks end.
+    let mut text = String::from("\u{feff}# rays\r\n\r\nox,oy,oz,dx,dy,dz,id\r\n");
+    let mut line = 3;
+    let mut bad = Vec::new();
+    for i in 0..70_000u32 {
+        line += 1;
+        match i % 9_973 {
+            1 => {
+                text.push_str("   \r\n# comment, \"quoted\"\r\n");
+                line += 2;
+                text.push_str(&format!("0,0,5,0,0,-1,\"a,{i}\"\r\n"));
+            }
+            2 => {
+                text.push_str(&format!("0, \"0\" ,5,0,0,0,{i}\r\n"));
+                bad.push((i, line, "direction is zero", "direction is zero"));
+            }
+            3 => {
+                text.push_str(&format!("0,0,five,0,0,-1,{i}\r\n"));
+                bad.push((
+                    i,
+                    line,
+                    "oz is not a number: \"five\"",
+                    "\"oz is not a number: \"\"five\"\"\"",
+                ));
+            }
+            _ => text.push_str(&format!("0,0,5,0,0.{},-1,{i}\r\n", i % 10)),
+        }
+    }
+    let rays = dir.path().join("rays.csv");
+    std::fs::write(&rays, &text).unwrap();
+    let run = |threads: &str, on_error: &str| {
+        raypick()
+            .args(["--threads", threads, "cast"])
+            .arg(&m)
+            .arg("--rays")
+            .arg(&rays)
+            .args(["--on-error", on_error, "--format", "csv"])
+            .args(["--fields", "ray,id,hit"])
+            .output()
+            .unwrap()
+    };
+    let (first, first_line, first_msg, _) = bad[0];
+    for threads in ["1", "2"] {
+        let out = run(threads, "fail");
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("rays.csv:{first_line}: {first_msg}")),
+            "{err}"
+        );
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        assert_eq!(stdout.lines().count(), 1 + first as usize, "all before it");
+
+        let out = run(threads, "skip");
+        assert!(out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        let warnings: Vec<&str> = err.lines().collect();
+        assert_eq!(warnings.len(), bad.len(), "{err}");
+        for (w, (_, l, msg, _)) in warnings.iter().zip(&bad) {
+            assert!(w.contains(&format!("rays.csv:{l}: skipped: {msg}")), "{w}");
+        }
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        assert_eq!(stdout.lines().count(), 1 + 70_000 - bad.len());
+        assert!(stdout.contains("\n9974,\"a,9974\",true\n"), "quoted ids");
+
+        let out = run(threads, "record");
+        assert!(out.status.success());
+        let stdout = String::from_utf8(out.stdout).unwrap();
+        let rows: Vec<&str> = stdout.lines().collect();
+        assert_eq!(rows.len(), 1 + 70_000);
+        for (i, _, _, cell) in &bad {
+            assert_eq!(rows[1 + *i as usize], format!("{i},{i},,{cell}"));
+        }
+    }
+    // A line too long to be a ray is named by its number, in any chunk.
+    let mut text = String::from("ox,oy,oz,dx,dy,dz\n");
+    for _ in 0..40_000 {
+        text.push_str("0,0,5,0,0,-1\n");
+    }
+    text.push_str(&"1,".repeat(600_000));
+    text.push_str("\n0,0,5,0,0,-1\n");
+    std::fs::write(&rays, &text).unwrap();
+    let out = run("2", "skip");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("rays.csv:40002: line is longer than 1048576 bytes"),
+        "{err}"
+    );
+}

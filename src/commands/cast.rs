@@ -1,15 +1,16 @@
 //! `raypick cast`: rays in, hit records out, streamed.
 //!
-//! The pipeline reads a chunk of rays (parsed in parallel), traces and formats the
-//! chunk in parallel while the next chunk is read, then writes its bytes in input
-//! order. Memory holds two chunks of rays (the one traced, the one read ahead) and
-//! one chunk of output, whatever the number of rays; output bytes do not
+//! The pipeline takes a chunk of rays, traces and formats it in parallel, then
+//! writes its bytes in input order. `cast` reads its rays on a thread of its own
+//! ([`ReadAhead`]), parsed in parallel, from before the mesh loads and while
+//! earlier chunks are traced. Memory holds at most [`READ_AHEAD`] + 2 chunks of
+//! rays and one chunk of output, whatever the number of rays; output bytes do not
 //! depend on the number of threads. `pick` runs the same pipeline on pixel rays.
 
 use super::{Loaded, Output, StageTimes};
 use crate::cli::{CastArgs, Misses, OnError, QueryArgs};
 use crate::output::{Format, OutputFormat, Query, Record, Schema};
-use crate::rays::{InputRay, RayDefaults, RaySource};
+use crate::rays::{InputRay, RayDefaults, RaySource, ahead::ReadAhead};
 use crate::surface::{self, AttributeSet};
 use crate::trace::{Traced, Tracer};
 use crate::{Error, scene::Scene};
@@ -19,6 +20,10 @@ use std::time::Instant;
 
 /// Rays per chunk: large enough to keep both cores busy, small enough to bound memory.
 pub const CHUNK: usize = 1 << 16;
+
+/// Chunks of rays read ahead of the one being traced (a chunk of CSV rays holds
+/// about 6 MB).
+pub const READ_AHEAD: usize = 4;
 
 /// Everything the pipeline needs to know besides the scene.
 pub struct CastOptions {
@@ -40,7 +45,7 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     let started = Instant::now();
     let q = &args.query;
     let defaults = ray_defaults(q)?;
-    let mut source = crate::rays::open(args.rays.as_deref(), args.input_format, defaults)?;
+    let source = crate::rays::open(args.rays.as_deref(), args.input_format, defaults)?;
     // The number of rays, estimated from the file size (a ray line is 40-100 bytes),
     // picks the build quality: a handful of rays gets the fastest build.
     let expected_rays = args
@@ -50,8 +55,11 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         .and_then(|p| std::fs::metadata(p).ok())
         .filter(|m| m.is_file())
         .map(|m| m.len() / 40 + 1);
-    // The mesh is loaded before any ray is read: reading ahead on a rayon worker
-    // while the build waits for rayon workers can deadlock on a slow stdin.
+    // The rays are read on a thread of their own while the mesh loads and the BVH
+    // builds (not on a rayon worker: one blocked on a slow stdin while the build
+    // waits for workers deadlocked with --threads 1). A bad mesh is still reported
+    // before a bad ray file: the reader's errors reach the pipeline in order.
+    let mut source = ReadAhead::spawn(source, CHUNK, READ_AHEAD)?;
     let loaded = Loaded::load(&args.mesh, common, q.build, expected_rays);
     let loaded = loaded?;
     let mut out = Output::open(q.output.as_deref())?;
@@ -68,7 +76,7 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     let mut times = loaded.times;
     let counts = pipeline(
         &tracer,
-        source.as_mut(),
+        &mut source,
         &mut schema,
         &opts,
         &mut out,
@@ -197,9 +205,9 @@ pub fn pipeline(
                     );
                 }
             }
-            // The next chunk is read after this one is written, so a co-process that
-            // sends a ray and waits for its hit gets it (see LineReader: a chunk ends
-            // where the buffered input ends).
+            // A co-process that sends a ray and waits for its hit gets it: a chunk
+            // ends where the buffered input ends (LineReader), and each chunk is
+            // flushed once written.
             let t = Instant::now();
             let pieces: Vec<(Vec<u8>, u64, Counts)> = todo
                 .par_chunks(1024)

@@ -7,6 +7,7 @@
 //! the line splitting is sequential and cheap. A bad line is an [`InputRay`] whose
 //! `ray` is `Err(message)`; the caller decides whether it stops the run.
 
+pub mod ahead;
 pub mod camera;
 pub mod csv;
 pub mod json;

@@ -1,0 +1,221 @@
+//! Read-ahead: a ray source read on a thread of its own, a bounded number of
+//! chunks ahead of the caller.
+//!
+//! `cast` wraps its source in a [`ReadAhead`] before it loads the mesh, so the rays
+//! are read and parsed while the mesh loads, the BVH builds and earlier chunks are
+//! traced. The reader is a plain `std::thread`, never a rayon worker: it may block
+//! on a slow stdin without holding a worker that the BVH build or the tracing waits
+//! for (a read-ahead on a rayon worker once deadlocked with `--threads 1`). The
+//! parsing inside the source still runs on the rayon pool; those jobs never block.
+//!
+//! Memory stays bounded: at most `ahead` chunks wait in the channel, one is being
+//! read and one is with the caller. Chunks, errors and the end of input reach the
+//! caller in input order, so nothing it writes depends on the read-ahead. A panic
+//! in the reader is resumed on the caller's thread. The reader never outlives a
+//! run by more than one blocking read: once the caller drops the [`ReadAhead`], its
+//! next send fails and it stops (the process may also simply exit while it waits).
+
+use super::{InputRay, RaySource};
+use crate::Error;
+use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
+
+/// What the reader sends: a chunk, the end of input (`None`), a fatal error, or the
+/// payload of a panic.
+type Message = std::thread::Result<Result<Option<Vec<InputRay>>, Error>>;
+
+/// A [`RaySource`] whose chunks are read ahead on their own thread.
+pub struct ReadAhead {
+    name: String,
+    max: usize,
+    chunks: Receiver<Message>,
+    /// Emptied chunk vectors go back to the reader, so their memory is reused.
+    spare: SyncSender<Vec<InputRay>>,
+    done: bool,
+}
+
+impl ReadAhead {
+    /// Starts reading `source` in chunks of `max` rays, at most `ahead` chunks
+    /// ahead of [`RaySource::next_chunk`] (whose `max` is then this one).
+    pub fn spawn(mut source: Box<dyn RaySource>, max: usize, ahead: usize) -> Result<Self, Error> {
+        let name = source.name().to_string();
+        let (tx, chunks) = sync_channel::<Message>(ahead);
+        let (spare, spares) = sync_channel::<Vec<InputRay>>(ahead + 2);
+        std::thread::Builder::new()
+            .name("raypick-read".into())
+            .spawn(move || {
+                loop {
+                    let mut v = match spares.try_recv() {
+                        Ok(v) => v,
+                        Err(TryRecvError::Empty | TryRecvError::Disconnected) => {
+                            Vec::with_capacity(max)
+                        }
+                    };
+                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        source.next_chunk(max, &mut v)
+                    }));
+                    let last = !matches!(r, Ok(Ok(true)));
+                    let msg = r.map(|r| r.map(|more| more.then_some(v)));
+                    if tx.send(msg).is_err() || last {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| Error::usage(format!("could not start the ray reader thread: {e}")))?;
+        Ok(ReadAhead {
+            name,
+            max,
+            chunks,
+            spare,
+            done: false,
+        })
+    }
+}
+
+impl RaySource for ReadAhead {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+        debug_assert_eq!(
+            max, self.max,
+            "a ReadAhead reads chunks of the size it was given"
+        );
+        if self.done {
+            return Ok(false);
+        }
+        let msg = match self.chunks.recv() {
+            Ok(m) => m,
+            // The reader sends its last message before it stops, so this is a bug.
+            Err(_) => {
+                self.done = true;
+                return Err(Error::usage("internal error: the ray reader stopped"));
+            }
+        };
+        match msg {
+            Ok(Ok(Some(mut v))) => {
+                if out.is_empty() {
+                    std::mem::swap(out, &mut v);
+                } else {
+                    out.append(&mut v);
+                }
+                v.clear();
+                let _ = self.spare.try_send(v);
+                Ok(true)
+            }
+            Ok(Ok(None)) => {
+                self.done = true;
+                Ok(false)
+            }
+            Ok(Err(e)) => {
+                self.done = true;
+                Err(e)
+            }
+            Err(payload) => std::panic::resume_unwind(payload),
+        }
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rays::{RayDefaults, make_ray};
+
+    /// Hands out `n` rays, `per` at a time, then fails if `fail` is set.
+    struct Counting {
+        next: u64,
+        n: u64,
+        per: u64,
+        fail: bool,
+    }
+
+    impl RaySource for Counting {
+        fn next_chunk(&mut self, _max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+            if self.next == self.n {
+                if self.fail {
+                    return Err(Error::usage("stop"));
+                }
+                return Ok(false);
+            }
+            let end = (self.next + self.per).min(self.n);
+            for i in self.next..end {
+                out.push(InputRay {
+                    index: i,
+                    line: i + 1,
+                    id: None,
+                    pixel: None,
+                    ray: make_ray(
+                        [0.0; 3],
+                        [0.0, 0.0, 1.0],
+                        None,
+                        None,
+                        &RayDefaults::default(),
+                    ),
+                });
+            }
+            self.next = end;
+            Ok(true)
+        }
+
+        fn name(&self) -> &str {
+            "counting"
+        }
+    }
+
+    fn drain(mut r: ReadAhead) -> (Vec<u64>, Result<(), Error>) {
+        let mut seen = Vec::new();
+        let mut chunk = Vec::new();
+        loop {
+            match r.next_chunk(4, &mut chunk) {
+                Ok(true) => {
+                    seen.extend(chunk.iter().map(|r| r.index));
+                    chunk.clear();
+                }
+                Ok(false) => return (seen, Ok(())),
+                Err(e) => return (seen, Err(e)),
+            }
+        }
+    }
+
+    #[test]
+    fn chunks_arrive_in_order_then_the_end() {
+        let src = Counting {
+            next: 0,
+            n: 10,
+            per: 4,
+            fail: false,
+        };
+        let r = ReadAhead::spawn(Box::new(src), 4, 1).unwrap();
+        assert_eq!(r.name(), "counting");
+        let (seen, end) = drain(r);
+        assert_eq!(seen, (0..10).collect::<Vec<_>>());
+        assert!(end.is_ok());
+    }
+
+    #[test]
+    fn an_error_comes_after_the_chunks_before_it() {
+        let src = Counting {
+            next: 0,
+            n: 7,
+            per: 4,
+            fail: true,
+        };
+        let (seen, end) = drain(ReadAhead::spawn(Box::new(src), 4, 2).unwrap());
+        assert_eq!(seen.len(), 7);
+        assert!(end.unwrap_err().to_string().contains("stop"));
+    }
+
+    #[test]
+    fn dropping_the_reader_early_stops_its_thread() {
+        let src = Counting {
+            next: 0,
+            n: u64::MAX,
+            per: 4,
+            fail: false,
+        };
+        let mut r = ReadAhead::spawn(Box::new(src), 4, 1).unwrap();
+        let mut chunk = Vec::new();
+        assert!(r.next_chunk(4, &mut chunk).unwrap());
+        drop(r);
+    }
+}
