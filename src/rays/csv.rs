@@ -127,16 +127,16 @@ impl RaySource for CsvSource {
         // A chunk ends where the buffered input ends: a co-process that writes one
         // ray and waits for its answer is not kept waiting for a full chunk.
         while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
-            let Some(line) = self.reader.next_line(&mut self.buf)? else {
+            let start = text.len();
+            let Some(line) = self.reader.append_line(&mut text)? else {
                 break;
             };
-            let t = self.buf.trim_ascii();
-            if t.is_empty() || t.starts_with(b"#") {
+            let (a, b) = trimmed(&text, start);
+            if a == b || text[a] == b'#' {
+                text.truncate(start);
                 continue;
             }
-            let start = text.len();
-            text.extend_from_slice(t);
-            lines.push((self.index, line, start, text.len()));
+            lines.push((self.index, line, a, b));
             self.index += 1;
         }
         if lines.is_empty() {
@@ -168,6 +168,14 @@ impl RaySource for CsvSource {
     }
 }
 
+/// The range of `text[start..]` without ASCII whitespace at either end.
+pub(super) fn trimmed(text: &[u8], start: usize) -> (usize, usize) {
+    let line = &text[start..];
+    let t = line.trim_ascii_start();
+    let a = start + (line.len() - t.len());
+    (a, a + t.trim_ascii_end().len())
+}
+
 fn parse_line(
     index: u64,
     line: u64,
@@ -186,14 +194,21 @@ fn parse_line(
         &heap
     } else {
         let mut n = 0;
-        for c in text.split(',') {
+        let mut a = 0;
+        let bytes = text.as_bytes();
+        for i in 0..=bytes.len() {
+            if i < bytes.len() && bytes[i] != b',' {
+                continue;
+            }
+            let c = trim(&text[a..i]);
+            a = i + 1;
             if n < inline.len() {
-                inline[n] = c.trim();
+                inline[n] = c;
             } else {
                 if heap.is_empty() {
                     heap.extend_from_slice(&inline);
                 }
-                heap.push(c.trim());
+                heap.push(c);
             }
             n += 1;
         }
@@ -250,10 +265,71 @@ fn parse_line(
 /// `parse_number`.
 #[inline]
 fn number(s: &str) -> Option<f64> {
-    match s.trim().parse::<f64>() {
+    let s = trim(s);
+    if let Some(x) = plain_decimal(s) {
+        return Some(x);
+    }
+    match s.parse::<f64>() {
         Ok(x) => Some(x),
         Err(_) => parse_number(s),
     }
+}
+
+/// `str::trim` without its work when the ends are visible ASCII (nearly always).
+#[inline]
+fn trim(s: &str) -> &str {
+    match s.as_bytes() {
+        [a, .., b] if a.is_ascii_graphic() && b.is_ascii_graphic() => s,
+        [a] if a.is_ascii_graphic() => s,
+        _ => s.trim(),
+    }
+}
+
+/// Exact powers of ten in f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// A plain decimal (`-12.375`: a sign, digits, a point and digits) read exactly as
+/// `str::parse::<f64>` reads it, or None for anything else, which then goes to the
+/// general parser. Digits that make an integer up to 2^53 and at most 22 of them
+/// after the point take Clinger's fast path: the integer and the power of ten are
+/// exact in f64, so their quotient is the correctly rounded value, the one any
+/// correct parser returns.
+#[inline]
+fn plain_decimal(s: &str) -> Option<f64> {
+    let b = s.as_bytes();
+    let (negative, b) = match b.first()? {
+        b'-' => (true, &b[1..]),
+        b'+' => (false, &b[1..]),
+        _ => (false, b),
+    };
+    let (mut m, mut digits, mut point) = (0u64, 0usize, None);
+    for (i, &c) in b.iter().enumerate() {
+        match c {
+            b'0'..=b'9' => {
+                digits += 1;
+                if digits > 19 {
+                    return None;
+                }
+                m = m * 10 + u64::from(c - b'0');
+            }
+            b'.' if point.is_none() => point = Some(i),
+            _ => return None,
+        }
+    }
+    // Digits on both sides of a point ("1." and ".5" go to the general parser).
+    let after = match point {
+        None if digits > 0 => 0,
+        Some(p) if p > 0 && p + 1 < b.len() => b.len() - p - 1,
+        _ => return None,
+    };
+    if m > 1 << 53 || after >= POW10.len() {
+        return None;
+    }
+    let x = m as f64 / POW10[after];
+    Some(if negative { -x } else { x })
 }
 
 /// Splits one CSV line into cells, honouring double quotes.
@@ -335,6 +411,94 @@ mod tests {
             if x.is_some_and(|v| !v.is_nan()) {
                 assert_eq!(x, y, "{cell}");
             }
+        }
+    }
+
+    #[test]
+    fn plain_decimals_read_as_the_standard_parser_reads_them() {
+        let mut cases: Vec<String> = [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.0",
+            "1",
+            "1.",
+            ".5",
+            "-.5",
+            ".",
+            "-",
+            "+",
+            "",
+            "1.5",
+            "-0.35714677",
+            "0.86307144",
+            "9007199254740992",
+            "9007199254740993",
+            "900719925474099.3",
+            "1234567890123456789",
+            "12345678901234567890",
+            "0.0000000000000000000001",
+            "0.00000000000000000000001",
+            "1.2.3",
+            "1e5",
+            "1-2",
+            "--1",
+            "+-1",
+            "00012.50",
+            "3.4028235677973366e38",
+            "0.1",
+            "0.2",
+            "0.3",
+            "123456.789",
+            "4.35",
+            "2.675",
+            "1_0",
+            " 1",
+            "1 ",
+            "٣",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        // Random decimals of every length and point position.
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        for _ in 0..200_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let digits = (seed % 20 + 1) as usize;
+            let mut s = String::new();
+            if seed & (1 << 40) != 0 {
+                s.push('-');
+            }
+            let mut r = seed >> 8;
+            for _ in 0..digits {
+                s.push((b'0' + (r % 10) as u8) as char);
+                r = r / 10 + (seed >> 3);
+            }
+            let p = (seed >> 50) as usize % (digits + 2);
+            if p <= digits && (seed >> 45) & 1 == 1 {
+                s.insert(s.len() - digits + p, '.');
+            }
+            cases.push(s);
+        }
+        let mut fast = 0;
+        for s in &cases {
+            if let Some(x) = plain_decimal(s) {
+                fast += 1;
+                let want = s
+                    .parse::<f64>()
+                    .unwrap_or_else(|_| panic!("{s:?} is not a number"));
+                assert_eq!(x.to_bits(), want.to_bits(), "{s:?}");
+            }
+            let n = number(s);
+            let w = parse_number(s);
+            assert_eq!(n.map(f64::to_bits), w.map(f64::to_bits), "{s:?}");
+        }
+        assert!(fast > 100_000, "{fast}");
+        for s in [" 1.5", "1.5\u{a0}", "\u{b}2", "x", "\u{3000}7\t"] {
+            assert_eq!(trim(s), s.trim(), "{s:?}");
         }
     }
 

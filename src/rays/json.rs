@@ -89,7 +89,6 @@ pub struct JsonlSource {
     reader: LineReader,
     defaults: RayDefaults,
     index: u64,
-    buf: Vec<u8>,
     /// The current chunk's lines, back to back (reused between chunks).
     text: Vec<u8>,
 }
@@ -100,7 +99,6 @@ impl JsonlSource {
             reader,
             defaults,
             index: 0,
-            buf: Vec::new(),
             text: Vec::new(),
         }
     }
@@ -116,16 +114,16 @@ impl RaySource for JsonlSource {
         // A chunk ends where the buffered input ends: a co-process that writes one
         // ray and waits for its answer is not kept waiting for a full chunk.
         while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
-            let Some(line) = self.reader.next_line(&mut self.buf)? else {
+            let start = text.len();
+            let Some(line) = self.reader.append_line(&mut text)? else {
                 break;
             };
-            let t = self.buf.trim_ascii();
-            if t.is_empty() {
+            let (a, b) = super::csv::trimmed(&text, start);
+            if a == b {
+                text.truncate(start);
                 continue;
             }
-            let start = text.len();
-            text.extend_from_slice(t);
-            lines.push((self.index, line, start, text.len()));
+            lines.push((self.index, line, a, b));
             self.index += 1;
         }
         if lines.is_empty() {

@@ -279,6 +279,57 @@ impl LineReader {
         Ok(Some(self.line))
     }
 
+    /// [`next_line`](Self::next_line) that appends the line (without its `\n` or
+    /// `\r\n`) to `out` instead of replacing a buffer: the same reads, the same
+    /// numbers and the same error for an over-long line, one copy fewer.
+    pub fn append_line(&mut self, out: &mut Vec<u8>) -> Result<Option<u64>, Error> {
+        let start = out.len();
+        // As `take(MAX_LINE + 1).read_until(b'\n', ..)` reads.
+        let mut limit = MAX_LINE + 1;
+        let mut ended = false;
+        while limit > 0 {
+            let buf = match self.inner.fill_buf() {
+                Ok(b) => b,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(Error::io(&PathBuf::from(&self.name), e)),
+            };
+            let avail = &buf[..buf.len().min(limit)];
+            if avail.is_empty() {
+                break;
+            }
+            let (used, done) = match memchr::memchr(b'\n', avail) {
+                Some(i) => (i + 1, true),
+                None => (avail.len(), false),
+            };
+            out.extend_from_slice(&avail[..used]);
+            self.inner.consume(used);
+            limit -= used;
+            if done {
+                ended = true;
+                break;
+            }
+        }
+        let n = out.len() - start;
+        if n == 0 {
+            return Ok(None);
+        }
+        self.line += 1;
+        if n > MAX_LINE && !ended {
+            return Err(Error::Ray {
+                source_name: self.name.clone(),
+                line: self.line,
+                message: format!("line is longer than {MAX_LINE} bytes"),
+            });
+        }
+        if ended {
+            out.pop();
+            if out.len() > start && out.last() == Some(&b'\r') {
+                out.pop();
+            }
+        }
+        Ok(Some(self.line))
+    }
+
     /// Reads raw bytes (for the JSON array scanner).
     pub fn fill(&mut self) -> Result<&[u8], Error> {
         let name = self.name.clone();
