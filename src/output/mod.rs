@@ -279,9 +279,16 @@ fn parse_fields(
 /// or their name (CSV).
 pub fn push_f32(out: &mut Vec<u8>, x: f32, json: bool) {
     if x.is_finite() {
-        let mut b = ryu::Buffer::new();
-        let s = b.format_finite(x);
-        out.extend_from_slice(s.strip_suffix(".0").unwrap_or(s).as_bytes());
+        let mut buf = [0u8; 24];
+        // SAFETY: Ryū writes at most 16 bytes for an f32 (its own buffer has 24).
+        let len = unsafe { ryu::raw::format32(x, buf.as_mut_ptr()) };
+        // `2.0` prints as `2`.
+        let len = if buf[..len].ends_with(b".0") {
+            len - 2
+        } else {
+            len
+        };
+        push_prefix(out, &buf, len);
     } else if json {
         out.extend_from_slice(b"null");
     } else if x.is_nan() {
@@ -293,9 +300,26 @@ pub fn push_f32(out: &mut Vec<u8>, x: f32, json: bool) {
     }
 }
 
-pub fn push_int(out: &mut Vec<u8>, x: impl itoa::Integer) {
-    let mut b = itoa::Buffer::new();
-    out.extend_from_slice(b.format(x).as_bytes());
+/// Appends `x` in decimal.
+pub fn push_int(out: &mut Vec<u8>, x: impl Into<u64>) {
+    let mut x: u64 = x.into();
+    let len = x.checked_ilog10().map_or(1, |l| l as usize + 1);
+    let mut buf = [0u8; 24];
+    for d in buf[..len].iter_mut().rev() {
+        *d = b'0' + (x % 10) as u8;
+        x /= 10;
+    }
+    push_prefix(out, &buf, len);
+}
+
+/// Appends `buf[..len]`. Numbers are a few bytes long: copying the whole fixed-size
+/// buffer and cutting it back compiles to a few moves, where a copy of `len` bytes
+/// is a call to memcpy, which cost as much as the formatting.
+#[inline(always)]
+fn push_prefix(out: &mut Vec<u8>, buf: &[u8; 24], len: usize) {
+    let start = out.len();
+    out.extend_from_slice(buf);
+    out.truncate(start + len);
 }
 
 #[cfg(test)]
@@ -313,5 +337,41 @@ mod tests {
         let mut v = Vec::new();
         push_f32(&mut v, 2.0, true);
         assert_eq!(v, b"2");
+        // Every float the formatter can meet prints as ryu's shortest form.
+        let mut seed = 1u32;
+        for i in 0..1_000_000u32 {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            for x in [
+                f32::from_bits(seed),
+                f32::from_bits(i << 8),
+                i as f32 * 0.001,
+            ] {
+                let mut v = b"x".to_vec();
+                push_f32(&mut v, x, false);
+                let want = if x.is_finite() {
+                    let mut b = ryu::Buffer::new();
+                    let s = b.format_finite(x);
+                    s.strip_suffix(".0").unwrap_or(s).to_string()
+                } else if x.is_nan() {
+                    "nan".into()
+                } else {
+                    (if x > 0.0 { "inf" } else { "-inf" }).into()
+                };
+                assert_eq!(&v[1..], want.as_bytes(), "{x:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn integers_print_like_itoa() {
+        let mut cases: Vec<u64> = vec![0, 1, 9, 10, 99, 100, u32::MAX as u64, u64::MAX];
+        cases.extend((0..64).map(|k| 1u64 << k));
+        cases.extend((1..20).map(|k| 10u64.pow(k)));
+        cases.extend((1..20).map(|k| 10u64.pow(k) - 1));
+        for x in cases {
+            let mut v = b"x".to_vec();
+            push_int(&mut v, x);
+            assert_eq!(&v[1..], itoa::Buffer::new().format(x).as_bytes());
+        }
     }
 }
