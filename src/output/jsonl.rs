@@ -29,14 +29,27 @@ pub struct Jsonl<'a> {
     schema: &'a Schema,
     scene: &'a Scene,
     array: bool,
+    /// `"name":` of each schema field, rendered once.
+    keys: Vec<Box<[u8]>>,
 }
 
 impl<'a> Jsonl<'a> {
     pub fn new(schema: &'a Schema, scene: &'a Scene, array: bool) -> Self {
+        let keys = schema
+            .fields
+            .iter()
+            .map(|f| {
+                let mut k = Vec::new();
+                push_str(&mut k, f.name(&schema.attributes));
+                k.push(b':');
+                k.into_boxed_slice()
+            })
+            .collect();
         Jsonl {
             schema,
             scene,
             array,
+            keys,
         }
     }
 }
@@ -47,11 +60,11 @@ struct Obj<'o> {
 }
 
 impl Obj<'_> {
-    fn key(&mut self, k: &str) {
+    /// Starts a member whose `"name":` is already rendered.
+    fn key(&mut self, k: &[u8]) {
         self.out.push(if self.first { b'{' } else { b',' });
         self.first = false;
-        push_str(self.out, k);
-        self.out.push(b':');
+        self.out.extend_from_slice(k);
     }
     fn close(self) {
         if self.first {
@@ -95,9 +108,8 @@ fn push_v3(out: &mut Vec<u8>, v: Vec3) {
 }
 
 impl Jsonl<'_> {
-    fn hit_field(&self, o: &mut Obj, f: Field, s: &SurfaceHit) {
-        let name = f.name(&self.schema.attributes);
-        o.key(name);
+    fn hit_field(&self, o: &mut Obj, key: &[u8], f: Field, s: &SurfaceHit) {
+        o.key(key);
         let out = &mut *o.out;
         match f {
             Field::T => push_f32(out, s.t, true),
@@ -145,21 +157,21 @@ impl Format for Jsonl<'_> {
         }
         let input = record.input();
         let mut o = Obj { out, first: true };
-        for &f in &self.schema.fields {
+        for (&f, key) in self.schema.fields.iter().zip(&self.keys) {
             match f {
                 Field::Ray => {
-                    o.key("ray");
+                    o.key(key);
                     push_int(o.out, input.index);
                 }
                 Field::Id => {
                     if let Some(id) = &input.id {
-                        o.key("id");
+                        o.key(key);
                         o.out.extend_from_slice(id.0.as_bytes());
                     }
                 }
                 Field::Pixel => {
                     if let Some([x, y]) = input.pixel {
-                        o.key("pixel");
+                        o.key(key);
                         o.out.push(b'[');
                         push_int(o.out, x);
                         o.out.push(b',');
@@ -169,18 +181,18 @@ impl Format for Jsonl<'_> {
                 }
                 Field::Hit => match record {
                     Record::Hit { .. } => {
-                        o.key("hit");
+                        o.key(key);
                         o.out.extend_from_slice(b"true");
                     }
                     Record::Miss { .. } => {
-                        o.key("hit");
+                        o.key(key);
                         o.out.extend_from_slice(b"false");
                     }
                     _ => {}
                 },
                 Field::Count => {
                     if let Record::Count { count, .. } = record {
-                        o.key("count");
+                        o.key(key);
                         push_int(o.out, *count);
                     }
                 }
@@ -189,19 +201,19 @@ impl Format for Jsonl<'_> {
                         hit_index: Some(k), ..
                     } = record
                     {
-                        o.key("hit_index");
+                        o.key(key);
                         push_int(o.out, *k);
                     }
                 }
                 f => {
                     if let Record::Hit { surface, .. } = record {
-                        self.hit_field(&mut o, f, surface);
+                        self.hit_field(&mut o, key, f, surface);
                     }
                 }
             }
         }
         if let Record::Error { message, .. } = record {
-            o.key("error");
+            o.key(b"\"error\":");
             push_str(o.out, message);
         }
         o.close();
