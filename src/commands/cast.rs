@@ -21,9 +21,11 @@ use std::time::Instant;
 /// Rays per chunk: large enough to keep both cores busy, small enough to bound memory.
 pub const CHUNK: usize = 1 << 16;
 
-/// Chunks of rays read ahead of the one being traced (a chunk of CSV rays holds
-/// about 6 MB).
-pub const READ_AHEAD: usize = 4;
+/// Chunks of rays read ahead of the one being traced. A chunk of rays holds about
+/// 6 MB; on 1M camera rays and a 330k-triangle mesh 0, 1, 2 and 4 chunks ran alike
+/// (0.87-0.91 s, peak RSS 124-146 MB) and only 16, the whole file, was faster
+/// (0.79-0.85 s) for 90 MB more.
+pub const READ_AHEAD: usize = 2;
 
 /// Everything the pipeline needs to know besides the scene.
 pub struct CastOptions {
