@@ -1041,3 +1041,52 @@ fn line_numbers_survive_bom_crlf_comments_blanks_and_quotes() {
         "{err}"
     );
 }
+
+#[test]
+fn a_closed_stdout_stops_the_writer_thread_and_the_warnings_with_it() {
+    // Chunks are written on a thread of their own, each after its skip warnings;
+    // a closed stdout ends the run with exit 0 and the warnings printed are the
+    // first ones of the input, in order, with no panic.
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    let mut text = String::from("ox,oy,oz,dx,dy,dz\n");
+    let mut bad_lines = Vec::new();
+    for i in 0..300_000u32 {
+        if i % 20_000 == 7 {
+            text.push_str("0,0,5,0,0,0\n");
+            bad_lines.push(i + 2);
+        } else {
+            text.push_str("0,0,5,0,0,-1\n");
+        }
+    }
+    let rays = dir.path().join("rays.csv");
+    std::fs::write(&rays, &text).unwrap();
+    for threads in ["1", "2"] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_raypick"))
+            .args(["--threads", threads, "cast"])
+            .arg(&m)
+            .arg("--rays")
+            .arg(&rays)
+            .args(["--on-error", "skip", "--format", "csv"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+        let mut header = String::new();
+        stdout.read_line(&mut header).unwrap();
+        assert!(header.starts_with("ray,hit,"), "{header}");
+        drop(stdout);
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0));
+        let err = String::from_utf8(out.stderr).unwrap();
+        let got: Vec<&str> = err.lines().collect();
+        assert!(got.len() <= bad_lines.len(), "{err}");
+        for (w, line) in got.iter().zip(&bad_lines) {
+            assert!(
+                w.ends_with(&format!("rays.csv:{line}: skipped: direction is zero")),
+                "{w}"
+            );
+        }
+    }
+}

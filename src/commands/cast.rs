@@ -1,10 +1,11 @@
 //! `raypick cast`: rays in, hit records out, streamed.
 //!
-//! The pipeline takes a chunk of rays, traces and formats it in parallel, then
-//! writes its bytes in input order. `cast` reads its rays on a thread of its own
+//! The pipeline takes a chunk of rays, traces and formats it in parallel, and hands
+//! its bytes to a writer thread that writes them in input order while the next
+//! chunk is traced. `cast` reads its rays on a thread of its own
 //! ([`ReadAhead`]), parsed in parallel, from before the mesh loads and while
 //! earlier chunks are traced. Memory holds at most [`READ_AHEAD`] + 2 chunks of
-//! rays and one chunk of output, whatever the number of rays; output bytes do not
+//! rays and two chunks of output, whatever the number of rays; output bytes do not
 //! depend on the number of threads. `pick` runs the same pipeline on pixel rays.
 
 use super::{Loaded, Output, StageTimes};
@@ -16,6 +17,7 @@ use crate::trace::{Traced, Tracer};
 use crate::{Error, scene::Scene};
 use rayon::prelude::*;
 use std::io::IsTerminal;
+use std::sync::mpsc::{SyncSender, sync_channel};
 use std::time::Instant;
 
 /// Rays per chunk: large enough to keep both cores busy, small enough to bound memory.
@@ -186,7 +188,7 @@ pub fn pipeline(
     out.write(&bytes)?;
     let name = source.name().to_string();
     let progress = !quiet && std::io::stderr().is_terminal();
-    let run = || -> Result<(), Error> {
+    let mut run = |pieces_to: &SyncSender<Written>| -> Result<(), Error> {
         loop {
             if !more || chunk.is_empty() {
                 break;
@@ -197,14 +199,15 @@ pub fn pipeline(
                 _ => None,
             };
             let todo = &chunk[..stop.unwrap_or(chunk.len())];
+            let mut warnings = Vec::new();
             if opts.on_error == OnError::Skip && !quiet {
                 for r in todo.iter().filter(|r| r.ray.is_err()) {
-                    eprintln!(
+                    warnings.push(format!(
                         "raypick: warning: {}:{}: skipped: {}",
                         name,
                         r.line,
                         r.ray.as_ref().unwrap_err()
-                    );
+                    ));
                 }
             }
             // A co-process that sends a ray and waits for its hit gets it: a chunk
@@ -217,30 +220,31 @@ pub fn pipeline(
                 .collect();
             let trace_s = t.elapsed().as_secs_f64();
             times.trace += trace_s;
-            let t = Instant::now();
-            for (mut piece, n, c) in pieces {
+            let mut bytes = Vec::with_capacity(pieces.len() * 2);
+            for (piece, n, c) in pieces {
                 if opts.format == OutputFormat::Json && records > 0 && n > 0 {
                     // Records inside a piece are separated by the formatter; between pieces
                     // the separator goes here so no piece needs to know its neighbours.
-                    out.write(b",\n")?;
+                    bytes.push(b",\n".to_vec());
                 }
                 records += n;
                 counts.rays += c.rays;
                 counts.hits += c.hits;
                 counts.errors += c.errors;
-                out.write(&piece)?;
-                piece.clear();
+                bytes.push(piece);
             }
-            // Each chunk reaches the reader at once (a co-process waits for it).
-            out.finish()?;
-            times.write += t.elapsed().as_secs_f64();
+            // The writer thread writes and flushes the chunk while the next one is
+            // traced; if it has stopped, its error is the run's.
+            if pieces_to.send((warnings, bytes)).is_err() {
+                return Ok(());
+            }
             if progress {
                 eprint!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
             }
             if let Some(i) = stop {
                 let bad = &chunk[i];
                 return Err(Error::Ray {
-                    source_name: name,
+                    source_name: name.clone(),
                     line: bad.line,
                     message: bad.ray.as_ref().unwrap_err().clone(),
                 });
@@ -252,7 +256,42 @@ pub fn pipeline(
         }
         Ok(())
     };
-    let outcome = run();
+    // Chunks are written in order on a thread of their own (at most one waits), so
+    // writing one overlaps tracing the next. A write error there comes before any
+    // error of the main loop in input order, so it wins. The writer is scoped:
+    // it blocks only on the output, never on input.
+    let (outcome, write_s) = std::thread::scope(|scope| {
+        let (pieces_to, pieces) = sync_channel::<Written>(0);
+        let out = &mut *out;
+        let writer = scope.spawn(move || -> (Result<(), Error>, f64) {
+            let mut busy = 0.0;
+            for (warnings, chunk) in pieces {
+                // A chunk's warnings come just before its records, as they did when
+                // one thread did both (and not at all after a failed write).
+                for w in warnings {
+                    eprintln!("{w}");
+                }
+                let t = Instant::now();
+                let r = chunk
+                    .iter()
+                    .try_for_each(|piece| out.write(piece))
+                    // Each chunk reaches the reader at once (a co-process waits for it).
+                    .and_then(|()| out.finish());
+                busy += t.elapsed().as_secs_f64();
+                if r.is_err() {
+                    return (r, busy);
+                }
+            }
+            (Ok(()), busy)
+        });
+        let ran = run(&pieces_to);
+        drop(pieces_to);
+        let (wrote, busy) = writer
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (wrote.and(ran), busy)
+    });
+    times.write += write_s;
     if progress {
         eprintln!();
     }
@@ -265,6 +304,9 @@ pub fn pipeline(
     out.write(&bytes)?;
     outcome.map(|()| counts)
 }
+
+/// A chunk for the writer thread: its `--on-error skip` warnings and its bytes.
+type Written = (Vec<String>, Vec<Vec<u8>>);
 
 /// Traces and formats a run of consecutive rays; returns bytes, records, counts.
 fn trace_piece(

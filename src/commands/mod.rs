@@ -133,7 +133,7 @@ pub fn load_scene(path: &Path, common: &Common) -> Result<Scene, Error> {
 /// [`Error::BrokenPipe`] so `main` can exit 0.
 pub struct Output {
     path: PathBuf,
-    inner: Box<dyn Write>,
+    inner: Box<dyn Write + Send>,
 }
 
 impl Output {
