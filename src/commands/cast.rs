@@ -1,24 +1,33 @@
 //! `raypick cast`: rays in, hit records out, streamed.
 //!
-//! The pipeline reads a chunk of rays (parsed in parallel), traces and formats the
-//! chunk in parallel while the next chunk is read, then writes its bytes in input
-//! order. Memory holds two chunks of rays (the one traced, the one read ahead) and
-//! one chunk of output, whatever the number of rays; output bytes do not
+//! The pipeline takes a chunk of rays, traces and formats it in parallel, and hands
+//! its bytes to a writer thread that writes them in input order while the next
+//! chunk is traced. `cast` reads its rays on a thread of its own
+//! ([`ReadAhead`]), parsed in parallel, from before the mesh loads and while
+//! earlier chunks are traced. Memory holds at most [`READ_AHEAD`] + 2 chunks of
+//! rays and two chunks of output, whatever the number of rays; output bytes do not
 //! depend on the number of threads. `pick` runs the same pipeline on pixel rays.
 
 use super::{Loaded, Output, StageTimes};
 use crate::cli::{CastArgs, Misses, OnError, QueryArgs};
 use crate::output::{Format, OutputFormat, Query, Record, Schema};
-use crate::rays::{InputRay, RayDefaults, RaySource};
+use crate::rays::{InputRay, RayDefaults, RaySource, ahead::ReadAhead};
 use crate::surface::{self, AttributeSet};
 use crate::trace::{Traced, Tracer};
 use crate::{Error, scene::Scene};
 use rayon::prelude::*;
 use std::io::IsTerminal;
+use std::sync::mpsc::{SyncSender, sync_channel};
 use std::time::Instant;
 
 /// Rays per chunk: large enough to keep both cores busy, small enough to bound memory.
 pub const CHUNK: usize = 1 << 16;
+
+/// Chunks of rays read ahead of the one being traced. A chunk of rays holds about
+/// 6 MB; on 1M camera rays and a 330k-triangle mesh 0, 1, 2 and 4 chunks ran alike
+/// (0.87-0.91 s, peak RSS 124-146 MB) and only 16, the whole file, was faster
+/// (0.79-0.85 s) for 90 MB more.
+pub const READ_AHEAD: usize = 2;
 
 /// Everything the pipeline needs to know besides the scene.
 pub struct CastOptions {
@@ -40,7 +49,7 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     let started = Instant::now();
     let q = &args.query;
     let defaults = ray_defaults(q)?;
-    let mut source = crate::rays::open(args.rays.as_deref(), args.input_format, defaults)?;
+    let source = crate::rays::open(args.rays.as_deref(), args.input_format, defaults)?;
     // The number of rays, estimated from the file size (a ray line is 40-100 bytes),
     // picks the build quality: a handful of rays gets the fastest build.
     let expected_rays = args
@@ -50,8 +59,11 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
         .and_then(|p| std::fs::metadata(p).ok())
         .filter(|m| m.is_file())
         .map(|m| m.len() / 40 + 1);
-    // The mesh is loaded before any ray is read: reading ahead on a rayon worker
-    // while the build waits for rayon workers can deadlock on a slow stdin.
+    // The rays are read on a thread of their own while the mesh loads and the BVH
+    // builds (not on a rayon worker: one blocked on a slow stdin while the build
+    // waits for workers deadlocked with --threads 1). A bad mesh is still reported
+    // before a bad ray file: the reader's errors reach the pipeline in order.
+    let mut source = ReadAhead::spawn(source, CHUNK, READ_AHEAD)?;
     let loaded = Loaded::load(&args.mesh, common, q.build, expected_rays);
     let loaded = loaded?;
     let mut out = Output::open(q.output.as_deref())?;
@@ -68,7 +80,7 @@ pub fn run(args: &CastArgs, common: &crate::cli::Common) -> Result<(), Error> {
     let mut times = loaded.times;
     let counts = pipeline(
         &tracer,
-        source.as_mut(),
+        &mut source,
         &mut schema,
         &opts,
         &mut out,
@@ -176,7 +188,7 @@ pub fn pipeline(
     out.write(&bytes)?;
     let name = source.name().to_string();
     let progress = !quiet && std::io::stderr().is_terminal();
-    let run = || -> Result<(), Error> {
+    let mut run = |pieces_to: &SyncSender<Written>| -> Result<(), Error> {
         loop {
             if !more || chunk.is_empty() {
                 break;
@@ -187,19 +199,20 @@ pub fn pipeline(
                 _ => None,
             };
             let todo = &chunk[..stop.unwrap_or(chunk.len())];
+            let mut warnings = Vec::new();
             if opts.on_error == OnError::Skip && !quiet {
                 for r in todo.iter().filter(|r| r.ray.is_err()) {
-                    eprintln!(
+                    warnings.push(format!(
                         "raypick: warning: {}:{}: skipped: {}",
                         name,
                         r.line,
                         r.ray.as_ref().unwrap_err()
-                    );
+                    ));
                 }
             }
-            // The next chunk is read after this one is written, so a co-process that
-            // sends a ray and waits for its hit gets it (see LineReader: a chunk ends
-            // where the buffered input ends).
+            // A co-process that sends a ray and waits for its hit gets it: a chunk
+            // ends where the buffered input ends (LineReader), and each chunk is
+            // flushed once written.
             let t = Instant::now();
             let pieces: Vec<(Vec<u8>, u64, Counts)> = todo
                 .par_chunks(1024)
@@ -207,30 +220,31 @@ pub fn pipeline(
                 .collect();
             let trace_s = t.elapsed().as_secs_f64();
             times.trace += trace_s;
-            let t = Instant::now();
-            for (mut piece, n, c) in pieces {
+            let mut bytes = Vec::with_capacity(pieces.len() * 2);
+            for (piece, n, c) in pieces {
                 if opts.format == OutputFormat::Json && records > 0 && n > 0 {
                     // Records inside a piece are separated by the formatter; between pieces
                     // the separator goes here so no piece needs to know its neighbours.
-                    out.write(b",\n")?;
+                    bytes.push(b",\n".to_vec());
                 }
                 records += n;
                 counts.rays += c.rays;
                 counts.hits += c.hits;
                 counts.errors += c.errors;
-                out.write(&piece)?;
-                piece.clear();
+                bytes.push(piece);
             }
-            // Each chunk reaches the reader at once (a co-process waits for it).
-            out.finish()?;
-            times.write += t.elapsed().as_secs_f64();
+            // The writer thread writes and flushes the chunk while the next one is
+            // traced; if it has stopped, its error is the run's.
+            if pieces_to.send((warnings, bytes)).is_err() {
+                return Ok(());
+            }
             if progress {
                 eprint!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
             }
             if let Some(i) = stop {
                 let bad = &chunk[i];
                 return Err(Error::Ray {
-                    source_name: name,
+                    source_name: name.clone(),
                     line: bad.line,
                     message: bad.ray.as_ref().unwrap_err().clone(),
                 });
@@ -242,7 +256,42 @@ pub fn pipeline(
         }
         Ok(())
     };
-    let outcome = run();
+    // Chunks are written in order on a thread of their own (at most one waits), so
+    // writing one overlaps tracing the next. A write error there comes before any
+    // error of the main loop in input order, so it wins. The writer is scoped:
+    // it blocks only on the output, never on input.
+    let (outcome, write_s) = std::thread::scope(|scope| {
+        let (pieces_to, pieces) = sync_channel::<Written>(0);
+        let out = &mut *out;
+        let writer = scope.spawn(move || -> (Result<(), Error>, f64) {
+            let mut busy = 0.0;
+            for (warnings, chunk) in pieces {
+                // A chunk's warnings come just before its records, as they did when
+                // one thread did both (and not at all after a failed write).
+                for w in warnings {
+                    eprintln!("{w}");
+                }
+                let t = Instant::now();
+                let r = chunk
+                    .iter()
+                    .try_for_each(|piece| out.write(piece))
+                    // Each chunk reaches the reader at once (a co-process waits for it).
+                    .and_then(|()| out.finish());
+                busy += t.elapsed().as_secs_f64();
+                if r.is_err() {
+                    return (r, busy);
+                }
+            }
+            (Ok(()), busy)
+        });
+        let ran = run(&pieces_to);
+        drop(pieces_to);
+        let (wrote, busy) = writer
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (wrote.and(ran), busy)
+    });
+    times.write += write_s;
     if progress {
         eprintln!();
     }
@@ -255,6 +304,9 @@ pub fn pipeline(
     out.write(&bytes)?;
     outcome.map(|()| counts)
 }
+
+/// A chunk for the writer thread: its `--on-error skip` warnings and its bytes.
+type Written = (Vec<String>, Vec<Vec<u8>>);
 
 /// Traces and formats a run of consecutive rays; returns bytes, records, counts.
 fn trace_piece(
