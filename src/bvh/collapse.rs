@@ -138,9 +138,7 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
     if bvh2.nodes.is_empty() {
         return Wide::default();
     }
-    let t0 = std::time::Instant::now();
     let small = small_counts(bvh2, members);
-    let t1 = t0.elapsed();
     let input = Input {
         bvh2,
         members,
@@ -176,7 +174,6 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
             c.out
         })
         .collect();
-    let t2 = t0.elapsed();
     let mut out = top.out;
     out.nodes
         .reserve_exact(parts.iter().map(|p| p.nodes.len()).sum());
@@ -206,12 +203,6 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
         out.nodes.extend(part.nodes[1..].iter().map(|&n| fix(n)));
         out.blocks.extend_from_slice(&part.blocks);
         out.ids.extend_from_slice(&part.ids);
-    }
-    if std::env::var_os("RAYPICK_BUILD_TIMES").is_some() {
-        eprintln!(
-            "COLLAPSE small {t1:?} parts {t2:?} merged {:?}",
-            t0.elapsed()
-        );
     }
     out
 }

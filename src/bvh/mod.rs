@@ -117,7 +117,6 @@ impl Bvh {
     /// 8-wide nodes and leaf blocks. Runs on a thread with a large stack, in case a
     /// degenerate input makes obvhs's tree very deep.
     pub fn build(scene: &Scene, quality: BuildQuality) -> Bvh {
-        let t0 = std::time::Instant::now();
         let ids: Vec<u32> = (0..scene.triangles.len() as u32)
             .filter(|&i| scene.valid[i as usize])
             .collect();
@@ -165,16 +164,12 @@ impl Bvh {
                 .unwrap_or_else(|p| std::panic::resume_unwind(p))
         });
         drop(aabbs);
-        let t1 = t0.elapsed();
         let members = match &members {
             None => collapse::Members::One(&ids),
             Some((offsets, flat)) => collapse::Members::Groups { offsets, flat },
         };
         let wide = collapse::collapse(&bvh2, members, &scene.triangles);
         drop(bvh2);
-        if std::env::var_os("RAYPICK_BUILD_TIMES").is_some() {
-            eprintln!("TIMES boxes+ploc {:?} total {:?}", t1, t0.elapsed());
-        }
         Bvh {
             nodes: wide.nodes,
             blocks: wide.blocks,
@@ -410,8 +405,8 @@ impl Bvh {
     /// differs).
     fn lockstep<'r>(&self, rays: &'r [TraceRay]) -> Option<&'r [TraceRay; LANES]> {
         let rs: &[TraceRay; LANES] = rays.try_into().ok()?;
-        let signed = !(rs[0].tmin >= 0.0);
-        (!self.nodes.is_empty() && rs.iter().all(|r| !(r.tmin >= 0.0) == signed)).then_some(rs)
+        let signed = signed(rs[0].tmin);
+        (!self.nodes.is_empty() && rs.iter().all(|r| self::signed(r.tmin) == signed)).then_some(rs)
     }
 
     /// [`Bvh::traverse`] for [`LANES`] rays in lockstep (see [`Bvh::lockstep`]).
@@ -422,7 +417,7 @@ impl Bvh {
         tmax: &mut [f32; LANES],
         visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
     ) {
-        let signed = !(rays[0].tmin >= 0.0);
+        let signed = signed(rays[0].tmin);
         match (self.path, signed) {
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, false) => {
@@ -489,7 +484,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return;
         }
-        let signed = !(ray.tmin >= 0.0);
+        let signed = signed(ray.tmin);
         match (self.path, signed) {
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, false) => {
@@ -810,6 +805,16 @@ impl Stack {
     }
 }
 
+/// CSR `(offsets, flat)`: tree primitive `p`'s triangles are
+/// `flat[offsets[p]..offsets[p + 1]]`.
+type Groups = (Vec<u32>, Vec<u32>);
+
+/// Whether a ray with this `tmin` needs the signed child test (`tmin < 0`, or NaN).
+#[inline(always)]
+fn signed(tmin: f32) -> bool {
+    tmin.is_nan() || tmin < 0.0
+}
+
 /// Triangles whose boxes are bit-identical become one tree primitive: obvhs builds a
 /// linear chain over many coincident boxes (100k take minutes and overflow the
 /// stack), while one primitive per distinct box keeps the tree balanced. Returns
@@ -817,7 +822,7 @@ impl Stack {
 /// (ascending) as CSR `(offsets, flat)`; primitives are ordered by their first
 /// triangle. Boxes are hashed and the hashes sorted in parallel; only runs of equal
 /// hashes are compared exactly.
-fn group_identical(ids: &[u32], boxes: Vec<Aabb>) -> (Vec<Aabb>, Option<(Vec<u32>, Vec<u32>)>) {
+fn group_identical(ids: &[u32], boxes: Vec<Aabb>) -> (Vec<Aabb>, Option<Groups>) {
     let key = |b: &Aabb| {
         let (mn, mx) = (b.min.to_array(), b.max.to_array());
         [mn[0], mn[1], mn[2], mx[0], mx[1], mx[2]].map(|x| (x + 0.0).to_bits())

@@ -323,6 +323,25 @@ fn trace_piece(
         format.record(rec, n, bytes);
         n += 1;
     };
+    // Closest and any are traced for the whole piece at once (groups of rays walk
+    // the tree together; the answers are those of one ray at a time).
+    let batched: Option<Vec<Option<crate::bvh::Hit>>> = match opts.query {
+        Query::Closest | Query::Any => {
+            let rays: Vec<crate::rays::Ray> = piece
+                .iter()
+                .filter_map(|i| i.ray.as_ref().ok().copied())
+                .collect();
+            let mut hits = vec![None; rays.len()];
+            if opts.query == Query::Any {
+                tracer.any_many(&rays, &mut hits);
+            } else {
+                tracer.closest_many(&rays, &mut hits);
+            }
+            Some(hits)
+        }
+        _ => None,
+    };
+    let mut next = 0;
     for input in piece {
         counts.rays += 1;
         let ray = match &input.ray {
@@ -338,7 +357,14 @@ fn trace_piece(
         let surface_of = |h: &crate::bvh::Hit| {
             surface::evaluate(tracer.scene, h, ray.direction, &schema.attributes)
         };
-        match tracer.trace(opts.query, ray) {
+        let traced = match &batched {
+            Some(hits) => {
+                next += 1;
+                Traced::One(hits[next - 1])
+            }
+            None => tracer.trace(opts.query, ray),
+        };
+        match traced {
             Traced::One(Some(h)) => {
                 counts.hits += 1;
                 let s = surface_of(&h);

@@ -245,7 +245,7 @@ fn sample_hit(
     let uv = attr(needs.uv).map_or([0.0; 2], |t| [t[0], t[1]]);
     PixelSample {
         hit: true,
-        z: camera.depth(&ray, s.t),
+        z: camera.depth(ray, s.t),
         range: s.t,
         position: s.position.to_array(),
         normal,
