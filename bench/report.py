@@ -65,7 +65,9 @@ L.append("")
 
 # ---- throughput
 L.append("## Trace throughput (`raypick bench` vs Embree), 2 threads\n")
-L.append("Mrays/s, higher is better. Target: raypick ≥ 1.0× Embree.\n")
+L.append("Mrays/s, higher is better. Target: raypick ≥ 1.0× Embree. raypick traces the rays "
+         "as `cast` does: groups of four walk the tree in lockstep, and coherent groups of eight "
+         "(camera rays) trace closest hits as one packet; Embree answers one ray per call.\n")
 L.append("| scene | rays | query | triangles | raypick Mrays/s | Embree Mrays/s | raypick / Embree |")
 L.append("|---|---|---|---|---|---|---|")
 cases = []
@@ -92,8 +94,8 @@ if sel("simd|avx2"):
 
 # ---- build
 L.append("## BVH build time\n")
-L.append("Seconds, lower is better. raypick: obvhs PLOC build + conversion to raypick's node "
-         "layout (`build_s`); Embree: the lazy BVH build embreex does on the first query, "
+L.append("Seconds, lower is better. raypick: obvhs PLOC binary build + raypick's collapse "
+         "into 8-wide nodes and 4-triangle leaf blocks (`build_s`); Embree: the lazy BVH build embreex does on the first query, "
          "timed on one ray (embreex's scene and mesh set-up, which copies the arrays, is "
          "not counted). Target: ≤ 1.5× Embree.\n")
 L.append("| scene | raypick build (quality chosen by `auto` for the bench rays) | Embree build | ratio |")
