@@ -257,7 +257,7 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
-        self.traverse(ray, &mut tmax, |first, count, tmax| {
+        self.traverse::<false>(ray, &mut tmax, |first, count, tmax| {
             self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, tmax| {
                 let id = self.ids[lane];
                 if !accept(id) {
@@ -287,7 +287,7 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut found = None;
         let mut tmax = ray.tmax;
-        self.traverse(ray, &mut tmax, |first, count, tmax| {
+        self.traverse::<true>(ray, &mut tmax, |first, count, tmax| {
             self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, _| {
                 let id = self.ids[lane];
                 if accept(id) {
@@ -343,7 +343,7 @@ impl Bvh {
             std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
         let mut best: [Option<Hit>; LANES] = [None; LANES];
         let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
-        self.traverse_n(rs, &mut tmax, |k, first, count, tmax| {
+        self.traverse_n::<false>(rs, &mut tmax, |k, first, count, tmax| {
             let best = &mut best[k];
             self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, tmax| {
                 let id = self.ids[lane];
@@ -374,30 +374,54 @@ impl Bvh {
         out: &mut [Option<Hit>],
     ) {
         assert_eq!(rays.len(), out.len());
-        for (rs, os) in rays.chunks(LANES).zip(out.chunks_mut(LANES)) {
-            let Some(rs) = self.lockstep(rs) else {
-                for (r, o) in rs.iter().zip(os.iter_mut()) {
-                    *o = self.any(kernel, r, &accept);
+        for (rs, os) in rays
+            .chunks(packet::PACKET)
+            .zip(out.chunks_mut(packet::PACKET))
+        {
+            if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs) {
+                let octant = std::array::from_fn(|k| {
+                    RayConsts::new(rs[k].origin, rs[k].direction, rs[k].tmin).octant
+                });
+                if self.coherent_octant(rs, &octant) {
+                    self.any_packet(kernel, rs, &accept, os);
+                    continue;
                 }
-                continue;
-            };
-            let p: [K::Prepared; LANES] =
-                std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
-            let mut found: [Option<Hit>; LANES] = [None; LANES];
-            let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
-            self.traverse_n(rs, &mut tmax, |k, first, count, tmax| {
-                let found = &mut found[k];
-                self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, _| {
-                    let id = self.ids[lane];
-                    if accept(id) {
-                        *found = Some(hit(h, id));
-                        return false;
-                    }
-                    true
-                })
-            });
-            os.copy_from_slice(&found);
+            }
+            for (rs, os) in rs.chunks(LANES).zip(os.chunks_mut(LANES)) {
+                self.any_lockstep(kernel, rs, &accept, os);
+            }
         }
+    }
+
+    fn any_lockstep<K: Kernel>(
+        &self,
+        kernel: K,
+        rs: &[TraceRay],
+        accept: &impl Fn(u32) -> bool,
+        os: &mut [Option<Hit>],
+    ) {
+        let Some(rs) = self.lockstep(rs) else {
+            for (r, o) in rs.iter().zip(os.iter_mut()) {
+                *o = self.any(kernel, r, accept);
+            }
+            return;
+        };
+        let p: [K::Prepared; LANES] =
+            std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
+        let mut found: [Option<Hit>; LANES] = [None; LANES];
+        let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
+        self.traverse_n::<true>(rs, &mut tmax, |k, first, count, tmax| {
+            let found = &mut found[k];
+            self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, _| {
+                let id = self.ids[lane];
+                if accept(id) {
+                    *found = Some(hit(h, id));
+                    return false;
+                }
+                true
+            })
+        });
+        os.copy_from_slice(&found);
     }
 
     /// `rays` as a full group that can walk in lockstep: [`LANES`] of them, a
@@ -411,7 +435,7 @@ impl Bvh {
 
     /// [`Bvh::traverse`] for [`LANES`] rays in lockstep (see [`Bvh::lockstep`]).
     #[inline(always)]
-    fn traverse_n(
+    fn traverse_n<const OCTANT: bool>(
         &self,
         rays: &[TraceRay; LANES],
         tmax: &mut [f32; LANES],
@@ -423,29 +447,33 @@ impl Bvh {
             (SimdPath::Avx2, false) => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.traverse_n_avx2::<false>(rays, tmax, visit) }
+                unsafe { self.traverse_n_avx2::<false, OCTANT>(rays, tmax, visit) }
             }
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, true) => {
                 // SAFETY: as above.
-                unsafe { self.traverse_n_avx2::<true>(rays, tmax, visit) }
+                unsafe { self.traverse_n_avx2::<true, OCTANT>(rays, tmax, visit) }
             }
             // SAFETY: the scalar test needs no CPU feature.
-            (_, false) => unsafe { self.walk_n::<node::Scalar, false, LANES>(rays, tmax, visit) },
-            (_, true) => unsafe { self.walk_n::<node::Scalar, true, LANES>(rays, tmax, visit) },
+            (_, false) => unsafe {
+                self.walk_n::<node::Scalar, false, OCTANT, LANES>(rays, tmax, visit)
+            },
+            (_, true) => unsafe {
+                self.walk_n::<node::Scalar, true, OCTANT, LANES>(rays, tmax, visit)
+            },
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn traverse_n_avx2<const SIGNED: bool>(
+    fn traverse_n_avx2<const SIGNED: bool, const OCTANT: bool>(
         &self,
         rays: &[TraceRay; LANES],
         tmax: &mut [f32; LANES],
         visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.walk_n::<node::Avx2, SIGNED, LANES>(rays, tmax, visit) }
+        unsafe { self.walk_n::<node::Avx2, SIGNED, OCTANT, LANES>(rays, tmax, visit) }
     }
 
     /// Every hit in `[tmin, tmax]`, sorted by (t, triangle), one per triangle.
@@ -459,7 +487,7 @@ impl Bvh {
         out.clear();
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut tmax = ray.tmax;
-        self.traverse(ray, &mut tmax, |first, count, tmax| {
+        self.traverse::<false>(ray, &mut tmax, |first, count, tmax| {
             self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, _| {
                 let id = self.ids[lane];
                 if accept(id) {
@@ -475,7 +503,7 @@ impl Bvh {
     /// boxes first; `visit(first_block, count, tmax)` may shrink `tmax`, and returning
     /// false stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
     #[inline(always)]
-    fn traverse(
+    fn traverse<const OCTANT: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
@@ -490,29 +518,29 @@ impl Bvh {
             (SimdPath::Avx2, false) => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.traverse_avx2::<false>(ray, tmax, visit) }
+                unsafe { self.traverse_avx2::<false, OCTANT>(ray, tmax, visit) }
             }
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, true) => {
                 // SAFETY: as above.
-                unsafe { self.traverse_avx2::<true>(ray, tmax, visit) }
+                unsafe { self.traverse_avx2::<true, OCTANT>(ray, tmax, visit) }
             }
             // SAFETY: the scalar test needs no CPU feature.
-            (_, false) => unsafe { self.walk::<node::Scalar, false>(ray, tmax, visit) },
-            (_, true) => unsafe { self.walk::<node::Scalar, true>(ray, tmax, visit) },
+            (_, false) => unsafe { self.walk::<node::Scalar, false, OCTANT>(ray, tmax, visit) },
+            (_, true) => unsafe { self.walk::<node::Scalar, true, OCTANT>(ray, tmax, visit) },
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn traverse_avx2<const SIGNED: bool>(
+    fn traverse_avx2<const SIGNED: bool, const OCTANT: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.walk::<node::Avx2, SIGNED>(ray, tmax, visit) }
+        unsafe { self.walk::<node::Avx2, SIGNED, OCTANT>(ray, tmax, visit) }
     }
 
     /// The traversal loop for one ray: a [`Walker`] stepped to the end.
@@ -520,13 +548,13 @@ impl Bvh {
     /// # Safety
     /// The CPU must support `T`'s instruction set.
     #[inline(always)]
-    unsafe fn walk<T: ChildTest, const SIGNED: bool>(
+    unsafe fn walk<T: ChildTest, const SIGNED: bool, const OCTANT: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         mut visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
-        let mut w = Walker::<SIGNED>::new(ray, *tmax);
+        let mut w = Walker::<SIGNED, OCTANT>::new(ray, *tmax);
         // SAFETY: forwarded from the caller.
         while unsafe { w.step::<T>(self, tmax, &mut visit) } {}
     }
@@ -539,13 +567,14 @@ impl Bvh {
     /// # Safety
     /// The CPU must support `T`'s instruction set.
     #[inline(always)]
-    unsafe fn walk_n<T: ChildTest, const SIGNED: bool, const N: usize>(
+    unsafe fn walk_n<T: ChildTest, const SIGNED: bool, const OCTANT: bool, const N: usize>(
         &self,
         rays: &[TraceRay; N],
         tmax: &mut [f32; N],
         mut visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
     ) {
-        let mut ws: [Walker<SIGNED>; N] = std::array::from_fn(|k| Walker::new(&rays[k], tmax[k]));
+        let mut ws: [Walker<SIGNED, OCTANT>; N] =
+            std::array::from_fn(|k| Walker::new(&rays[k], tmax[k]));
         let mut live: u32 = (1 << N) - 1;
         while live != 0 {
             for (k, w) in ws.iter_mut().enumerate() {
@@ -570,7 +599,7 @@ impl Bvh {
 /// one child is entered directly, the nearer of two is entered and the other
 /// pushed, three or more are pushed and the pushed entries sorted. Popped entries
 /// farther than the current `tmax` are dropped.
-struct Walker<const SIGNED: bool> {
+struct Walker<const SIGNED: bool, const OCTANT: bool> {
     r: RayConsts,
     /// What boxes are compared with (see `node::ChildTest`); follows `tmax`.
     limit: f32,
@@ -579,7 +608,7 @@ struct Walker<const SIGNED: bool> {
     stack: Stack,
 }
 
-impl<const SIGNED: bool> Walker<SIGNED> {
+impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
     #[inline(always)]
     fn new(ray: &TraceRay, tmax: f32) -> Self {
         Walker {
@@ -617,11 +646,15 @@ impl<const SIGNED: bool> Walker<SIGNED> {
             // SAFETY: forwarded from the caller.
             let mask = unsafe { T::test::<SIGNED>(node, &self.r, self.limit, &mut self.near) };
             if mask != 0 {
-                let near = &self.near;
+                let (near, sign) = (&self.near, &self.r.sign);
                 let entry = |slot: u32| Entry {
                     child: node.child[slot as usize],
                     count: node.count[slot as usize] as u32,
-                    dist: near[slot as usize],
+                    dist: if OCTANT {
+                        node::octant_key(node, slot as usize, sign)
+                    } else {
+                        near[slot as usize]
+                    },
                 };
                 let a = mask.trailing_zeros();
                 let rest = mask & (mask - 1);
@@ -675,7 +708,9 @@ impl<const SIGNED: bool> Walker<SIGNED> {
         }
         loop {
             match self.stack.pop() {
-                Some(e) if e.dist <= self.limit => {
+                // In octant order `dist` is a key, not a distance; `any` never
+                // shrinks `tmax`, so there is nothing to drop.
+                Some(e) if OCTANT || e.dist <= self.limit => {
                     self.cur = e;
                     return true;
                 }

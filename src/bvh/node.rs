@@ -90,6 +90,10 @@ pub struct RayConsts {
     pub near_row: [usize; 3],
     pub far_row: [usize; 3],
     pub tmin: f32,
+    /// Per axis, -1 where the ray goes towards -∞ (negative inverse), else 1.
+    pub sign: [f32; 3],
+    /// Bit a: axis a has a negative inverse (the ray's octant).
+    pub octant: u32,
 }
 
 /// `1 + 2^-20`: covers the relative error of the near distance (γ₃) and of the far
@@ -107,6 +111,8 @@ impl RayConsts {
             near_row: [0, 1, 2].map(|a| 2 * a + neg[a]),
             far_row: [0, 1, 2].map(|a| 2 * a + 1 - neg[a]),
             tmin,
+            sign: neg.map(|n| if n == 1 { -1.0 } else { 1.0 }),
+            octant: (neg[0] | neg[1] << 1 | neg[2] << 2) as u32,
         }
     }
 }
@@ -116,6 +122,18 @@ impl RayConsts {
 #[inline(always)]
 pub fn widen_tmax(tmax: f32) -> f32 {
     tmax * FAR_SCALE
+}
+
+/// The order `any` takes children in: by where the child box's centre lies along
+/// the ray's octant diagonal, lowest first (roughly near to far). It depends on the
+/// ray only through its octant, so rays of one octant walking as a packet each see
+/// the order of their own walk.
+#[inline(always)]
+pub fn octant_key(node: &WideNode, slot: usize, sign: &[f32; 3]) -> f32 {
+    let p = &node.planes;
+    sign[0] * (p[0][slot] + p[1][slot])
+        + sign[1] * (p[2][slot] + p[3][slot])
+        + sign[2] * (p[4][slot] + p[5][slot])
 }
 
 /// `maxps` semantics: `a` if `a > b`, else `b` (so a NaN `a` gives `b`).

@@ -215,3 +215,172 @@ impl Bvh {
         }
     }
 }
+
+impl Bvh {
+    /// Whether `rays` can trace `any` as a packet: coherent, and all in one octant
+    /// (so they share the octant order of `any`).
+    pub(super) fn coherent_octant(
+        &self,
+        rays: &[TraceRay; PACKET],
+        octant: &[u32; PACKET],
+    ) -> bool {
+        octant.iter().all(|&o| o == octant[0]) && self.coherent(rays)
+    }
+
+    /// [`Bvh::any`] for a packet of one octant (see [`Bvh::coherent_octant`]).
+    pub(super) fn any_packet<K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay; PACKET],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        match self.path {
+            #[cfg(target_arch = "x86_64")]
+            super::SimdPath::Avx2 => {
+                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
+                // said so (`build`, `set_simd_path`).
+                unsafe { self.any_packet_avx2(kernel, rays, accept, out) }
+            }
+            // SAFETY: the scalar test needs no CPU feature.
+            _ => unsafe { self.any_walk::<node::Scalar, K>(kernel, rays, accept, out) },
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn any_packet_avx2<K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay; PACKET],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        unsafe { self.any_walk::<node::Avx2, K>(kernel, rays, accept, out) }
+    }
+
+    /// The packet walk for `any`: children in octant order (the same for every ray
+    /// of the packet, and the order each ray's own `any` walk takes), so each ray
+    /// meets its leaves in the order of its own walk and stops at the same first
+    /// hit; a ray leaves the packet when it has one.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn any_walk<T: ChildTest, K: Kernel>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay; PACKET],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        let rc: [RayConsts; PACKET] = std::array::from_fn(|k| {
+            RayConsts::new(rays[k].origin, rays[k].direction, rays[k].tmin)
+        });
+        let p: [K::Prepared; PACKET] =
+            std::array::from_fn(|k| kernel.prepare(rays[k].origin, rays[k].direction));
+        let limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(rays[k].tmax));
+        let mut found: [Option<Hit>; PACKET] = [None; PACKET];
+        let mut active: u32 = (1 << PACKET) - 1;
+        let sign = rc[0].sign;
+        let mut stack: Vec<Entry> = Vec::with_capacity(64);
+        let mut cur = Entry {
+            child: 0,
+            count: 0,
+            rays: active,
+            dist: 0.0,
+        };
+        loop {
+            if cur.count == 0 {
+                let node = &self.nodes[cur.child as usize];
+                let mut child_rays = [0u32; 8];
+                let mut child_near = [0f32; 8];
+                // SAFETY: forwarded from the caller.
+                let union = unsafe {
+                    T::test_packet(
+                        node,
+                        &rc,
+                        cur.rays,
+                        &limit,
+                        &mut child_rays,
+                        &mut child_near,
+                    )
+                };
+                if union != 0 {
+                    let entry = |slot: usize| Entry {
+                        child: node.child[slot],
+                        count: node.count[slot] as u32,
+                        rays: child_rays[slot],
+                        dist: node::octant_key(node, slot, &sign),
+                    };
+                    if union & (union - 1) == 0 {
+                        cur = entry(union.trailing_zeros() as usize);
+                        continue;
+                    }
+                    // As a single walk does: highest slot pushed first, then sorted
+                    // by key, far to near, keeping the push order of equal keys.
+                    let base = stack.len();
+                    let mut u = union;
+                    while u != 0 {
+                        let slot = 31 - u.leading_zeros();
+                        u &= !(1 << slot);
+                        stack.push(entry(slot as usize));
+                    }
+                    for i in base + 1..stack.len() {
+                        let x = stack[i];
+                        let mut j = i;
+                        while j > base && stack[j - 1].dist < x.dist {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j] = x;
+                    }
+                    cur = stack.pop().expect("just pushed");
+                    continue;
+                }
+            } else {
+                let mut m = cur.rays;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let mut tmax = rays[k].tmax;
+                    let found = &mut found[k];
+                    self.leaf::<K>(
+                        &p[k],
+                        cur.child,
+                        cur.count,
+                        rays[k].tmin,
+                        &mut tmax,
+                        |lane, h, _| {
+                            let id = self.ids[lane];
+                            if accept(id) {
+                                *found = Some(hit(h, id));
+                                return false;
+                            }
+                            true
+                        },
+                    );
+                    if found.is_some() {
+                        active &= !(1 << k);
+                    }
+                }
+                if active == 0 {
+                    out.copy_from_slice(&found);
+                    return;
+                }
+            }
+            loop {
+                let Some(mut e) = stack.pop() else {
+                    out.copy_from_slice(&found);
+                    return;
+                };
+                e.rays &= active;
+                if e.rays != 0 {
+                    cur = e;
+                    break;
+                }
+            }
+        }
+    }
+}
