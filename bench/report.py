@@ -67,7 +67,7 @@ L.append("")
 L.append("## Trace throughput (`raypick bench` vs Embree), 2 threads\n")
 L.append("Mrays/s, higher is better. Target: raypick ≥ 1.0× Embree. raypick traces the rays "
          "as `cast` does: groups of four walk the tree in lockstep, and coherent groups of eight "
-         "(camera rays) trace closest hits as one packet; Embree answers one ray per call.\n")
+         "(camera rays) trace as one packet; Embree answers one ray per call.\n")
 L.append("| scene | rays | query | triangles | raypick Mrays/s | Embree Mrays/s | raypick / Embree |")
 L.append("|---|---|---|---|---|---|---|")
 cases = []

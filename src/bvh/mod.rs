@@ -1,14 +1,15 @@
-//! The acceleration structure: an obvhs CwBvh (8-wide) built from the hittable
-//! triangles, traversed by raypick's own loop.
+//! The acceleration structure: an 8-wide tree over the hittable triangles, built
+//! from obvhs's binary PLOC tree by [`collapse`] and traversed by raypick's own loop.
 //!
-//! obvhs builds the tree; raypick does not use its traversal, whose behaviour gives
-//! wrong answers (../shared/HAZARDS.md: `-0.0` directions, axis-parallel rays, a 1e-4
-//! near clamp, hits at `tmax` rejected, a stack that clamps silently). The loop here
-//! decodes each node's quantised child boxes conservatively (widened by a few ulps),
-//! tests them with a slab test that cannot produce NaN and is widened by the rounding
-//! bound of Ize 2013, honours `[tmin, tmax]` inclusively, and uses a growable stack.
-//! Triangles are copied into BVH order so leaves read contiguous memory. Callers see
-//! triangle ids, never BVH slots.
+//! obvhs builds the binary tree; raypick uses neither its CwBvh nor its traversal,
+//! whose behaviour gives wrong answers (../shared/HAZARDS.md: `-0.0` directions,
+//! axis-parallel rays, a 1e-4 near clamp, hits at `tmax` rejected, a stack that clamps
+//! silently). Nodes hold exact f32 child boxes; the loop tests them with a slab test
+//! widened by the rounding bound of Ize 2013 (see [`node`]), honours `[tmin, tmax]`
+//! inclusively, and uses a growable stack. Leaves are blocks of four triangles in
+//! tree order, tested four at a time. Callers see triangle ids, never block lanes.
+//! Groups of rays are walked in lockstep, coherent ones as packets ([`packet`]);
+//! every ray gets the answer it gets alone.
 //!
 //! Queries: [`Bvh::closest`], [`Bvh::any`] and [`Bvh::all`] (every hit sorted by t,
 //! one per triangle; `crate::crossing` turns those into surface-crossing counts).
@@ -277,7 +278,8 @@ impl Bvh {
         best
     }
 
-    /// Some hit in `[tmin, tmax]`, the first one found.
+    /// Some hit in `[tmin, tmax]`: the first one found, children taken in octant
+    /// order (`node::octant_key`).
     pub fn any<K: Kernel>(
         &self,
         kernel: K,
@@ -301,7 +303,8 @@ impl Bvh {
     }
 
     /// [`Bvh::closest`] for each of `rays` into `out` (same length): the same
-    /// answers, computed [`LANES`] rays at a time in lockstep.
+    /// answers, computed [`LANES`] rays at a time in lockstep, or eight coherent rays
+    /// as a packet.
     pub fn closest_many<K: Kernel>(
         &self,
         kernel: K,
@@ -365,7 +368,8 @@ impl Bvh {
     }
 
     /// [`Bvh::any`] for each of `rays` into `out` (same length): the same answers,
-    /// computed [`LANES`] rays at a time in lockstep.
+    /// computed [`LANES`] rays at a time in lockstep, or eight coherent rays of one
+    /// octant as a packet.
     pub fn any_many<K: Kernel>(
         &self,
         kernel: K,

@@ -3,11 +3,13 @@
 //! against every ray still interested in it, so the node's memory latency and the
 //! traversal decisions are shared, and the independent per-ray tests pipeline.
 //!
-//! Only for closest-hit queries: the packet walks the tree in an order that suits
-//! the packet, not each ray's own near-to-far order, and the closest hit does not
-//! depend on the order (ties go to the lowest triangle id, and a box is dropped only
-//! when it lies beyond a ray's current hit), so every ray gets exactly the answer
-//! of [`Bvh::closest`]. `any` keeps each ray's own order.
+//! Every ray gets exactly the answer it gets alone. For closest hits the packet
+//! walks the tree in an order that suits the packet, not each ray's own near-to-far
+//! order, and the closest hit does not depend on the order (ties go to the lowest
+//! triangle id, and a box is dropped only when it lies beyond a ray's current hit).
+//! For `any` the packet takes children in octant order, which is the same for every
+//! ray of one octant and is the order of each ray's own walk, so each ray meets its
+//! leaves in the same sequence and stops at the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
 use super::{Bvh, Hit, TraceRay, hit};
