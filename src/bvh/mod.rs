@@ -248,6 +248,54 @@ impl Bvh {
         true
     }
 
+    /// The closest-hit visit of a leaf: keeps in `best` the accepted hit that is
+    /// nearer than it, or as near on a lower triangle id, and shrinks `tmax` to it.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn closest_leaf<K: Kernel>(
+        &self,
+        p: &K::Prepared,
+        first: u32,
+        count: u32,
+        tmin: f32,
+        tmax: &mut f32,
+        accept: &impl Fn(u32) -> bool,
+        best: &mut Option<Hit>,
+    ) -> bool {
+        self.leaf::<K>(p, first, count, tmin, tmax, |lane, h, tmax| {
+            let id = self.ids[lane];
+            if accept(id) && best.is_none_or(|b| h.t < b.t || (h.t == b.t && id < b.triangle)) {
+                *best = Some(hit(h, id));
+                *tmax = h.t;
+            }
+            true
+        })
+    }
+
+    /// The `any` visit of a leaf: the first accepted hit goes into `found` and
+    /// stops the walk (returns false).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn any_leaf<K: Kernel>(
+        &self,
+        p: &K::Prepared,
+        first: u32,
+        count: u32,
+        tmin: f32,
+        tmax: &mut f32,
+        accept: &impl Fn(u32) -> bool,
+        found: &mut Option<Hit>,
+    ) -> bool {
+        self.leaf::<K>(p, first, count, tmin, tmax, |lane, h, _| {
+            let id = self.ids[lane];
+            if accept(id) {
+                *found = Some(hit(h, id));
+                return false;
+            }
+            true
+        })
+    }
+
     /// The nearest hit in `[tmin, tmax]`; ties go to the lowest triangle id.
     pub fn closest<K: Kernel>(
         &self,
@@ -259,21 +307,7 @@ impl Bvh {
         let mut best: Option<Hit> = None;
         let mut tmax = ray.tmax;
         self.traverse::<false>(ray, &mut tmax, |first, count, tmax| {
-            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, tmax| {
-                let id = self.ids[lane];
-                if !accept(id) {
-                    return true;
-                }
-                let better = match best {
-                    None => true,
-                    Some(b) => h.t < b.t || (h.t == b.t && id < b.triangle),
-                };
-                if better {
-                    best = Some(hit(h, id));
-                    *tmax = h.t;
-                }
-                true
-            })
+            self.closest_leaf::<K>(&p, first, count, ray.tmin, tmax, &accept, &mut best)
         });
         best
     }
@@ -290,14 +324,7 @@ impl Bvh {
         let mut found = None;
         let mut tmax = ray.tmax;
         self.traverse::<true>(ray, &mut tmax, |first, count, tmax| {
-            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, _| {
-                let id = self.ids[lane];
-                if accept(id) {
-                    found = Some(hit(h, id));
-                    return false;
-                }
-                true
-            })
+            self.any_leaf::<K>(&p, first, count, ray.tmin, tmax, &accept, &mut found)
         });
         found
     }
@@ -348,21 +375,7 @@ impl Bvh {
         let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
         self.traverse_n::<false>(rs, &mut tmax, |k, first, count, tmax| {
             let best = &mut best[k];
-            self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, tmax| {
-                let id = self.ids[lane];
-                if !accept(id) {
-                    return true;
-                }
-                let better = match *best {
-                    None => true,
-                    Some(b) => h.t < b.t || (h.t == b.t && id < b.triangle),
-                };
-                if better {
-                    *best = Some(hit(h, id));
-                    *tmax = h.t;
-                }
-                true
-            })
+            self.closest_leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, accept, best)
         });
         os.copy_from_slice(&best);
     }
@@ -416,14 +429,7 @@ impl Bvh {
         let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
         self.traverse_n::<true>(rs, &mut tmax, |k, first, count, tmax| {
             let found = &mut found[k];
-            self.leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, |lane, h, _| {
-                let id = self.ids[lane];
-                if accept(id) {
-                    *found = Some(hit(h, id));
-                    return false;
-                }
-                true
-            })
+            self.any_leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, accept, found)
         });
         os.copy_from_slice(&found);
     }

@@ -12,7 +12,7 @@
 //! leaves in the same sequence and stops at the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
-use super::{Bvh, Hit, TraceRay, hit};
+use super::{Bvh, Hit, TraceRay};
 use crate::intersect::Kernel;
 
 /// Rays per packet.
@@ -170,27 +170,14 @@ impl Bvh {
                     let k = m.trailing_zeros() as usize;
                     m &= m - 1;
                     let best = &mut best[k];
-                    self.leaf::<K>(
+                    self.closest_leaf::<K>(
                         &p[k],
                         cur.child,
                         cur.count,
                         rays[k].tmin,
                         &mut tmax[k],
-                        |lane, h, tmax| {
-                            let id = self.ids[lane];
-                            if !accept(id) {
-                                return true;
-                            }
-                            let better = match *best {
-                                None => true,
-                                Some(b) => h.t < b.t || (h.t == b.t && id < b.triangle),
-                            };
-                            if better {
-                                *best = Some(hit(h, id));
-                                *tmax = h.t;
-                            }
-                            true
-                        },
+                        accept,
+                        best,
                     );
                     limit[k] = node::widen_tmax(tmax[k]);
                 }
@@ -348,20 +335,14 @@ impl Bvh {
                     m &= m - 1;
                     let mut tmax = rays[k].tmax;
                     let found = &mut found[k];
-                    self.leaf::<K>(
+                    self.any_leaf::<K>(
                         &p[k],
                         cur.child,
                         cur.count,
                         rays[k].tmin,
                         &mut tmax,
-                        |lane, h, _| {
-                            let id = self.ids[lane];
-                            if accept(id) {
-                                *found = Some(hit(h, id));
-                                return false;
-                            }
-                            true
-                        },
+                        accept,
+                        found,
                     );
                     if found.is_some() {
                         active &= !(1 << k);
