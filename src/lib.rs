@@ -6,6 +6,29 @@
 //! kernel from [`intersect`]; [`surface`] turns a hit into everything a record
 //! holds; [`rays`] reads rays or makes them from cameras; [`output`] writes them.
 
+/// `eprintln!` that ignores a closed or failing stderr instead of panicking:
+/// `raypick ... 2>&1 | head` must end quietly, not abort.
+#[macro_export]
+macro_rules! note {
+    () => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr());
+    }};
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// [`note!`] without the newline (progress lines).
+#[macro_export]
+macro_rules! note_partial {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 pub mod bvh;
 pub mod cli;
 pub mod commands;

@@ -11,13 +11,13 @@ fn main() -> ExitCode {
     let cli = raypick::cli::Cli::parse();
     std::panic::set_hook(Box::new(|info| {
         if !raypick::error::panic_is_caught() {
-            eprintln!("raypick: error: internal error (please report): {info}");
+            raypick::note!("raypick: error: internal error (please report): {info}");
         }
     }));
     match std::panic::catch_unwind(|| raypick::commands::run(cli)) {
         Ok(Ok(())) | Ok(Err(raypick::Error::BrokenPipe)) => ExitCode::SUCCESS,
         Ok(Err(e)) => {
-            eprintln!("raypick: error: {e}");
+            raypick::note!("raypick: error: {e}");
             ExitCode::from(2)
         }
         Err(_) => ExitCode::from(2),

@@ -807,6 +807,41 @@ fn regression_bench_with_a_closed_stdout_exits_zero() {
 }
 
 #[test]
+fn regression_closed_stdout_and_stderr_with_skip_warnings_exit_zero() {
+    // `--on-error skip ... 2>&1 | head` printed warnings with eprintln!, which
+    // panicked on the closed pipe and aborted (exit 134).
+    let dir = tempfile::tempdir().unwrap();
+    let m = sphere(&dir);
+    let mut text = String::from("ox,oy,oz,dx,dy,dz\n");
+    for i in 0..200_000u32 {
+        text.push_str(if i % 3 == 0 {
+            "0,0,5,0,0,0\n"
+        } else {
+            "0,0,5,0,0,-1\n"
+        });
+    }
+    let rays = dir.path().join("rays.csv");
+    std::fs::write(&rays, &text).unwrap();
+    let (reader, writer) = std::io::pipe().unwrap();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_raypick"))
+        .arg("cast")
+        .arg(&m)
+        .arg("--rays")
+        .arg(&rays)
+        .args(["--on-error", "skip", "--format", "csv"])
+        .stdout(writer.try_clone().unwrap())
+        .stderr(writer)
+        .spawn()
+        .unwrap();
+    // Read a little of the shared pipe, then close it: both streams are closed.
+    let mut first = [0u8; 64];
+    std::io::Read::read_exact(&mut &reader, &mut first).unwrap();
+    drop(reader);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "{status:?}");
+}
+
+#[test]
 fn regression_obj_faces_without_vt_or_vn_do_not_borrow_them() {
     // QA B6: tobj gives faces without vt/vn another vertex's indices.
     let dir = tempfile::tempdir().unwrap();

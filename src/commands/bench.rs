@@ -55,7 +55,7 @@ pub fn run(args: &BenchArgs, common: &Common) -> Result<(), Error> {
             .sum();
         times.push(t.elapsed().as_secs_f64());
         if !common.quiet {
-            eprintln!("raypick bench: trace {:.4} s", times.last().unwrap());
+            crate::note!("raypick bench: trace {:.4} s", times.last().unwrap());
         }
     }
     times.sort_by(f64::total_cmp);

@@ -110,7 +110,7 @@ pub fn finish(
     out.finish()?;
     times.total = started.elapsed().as_secs_f64();
     if q.stats || common.verbose {
-        eprintln!("{}", times.json(counts));
+        crate::note!("{}", times.json(counts));
     }
     Ok(())
 }
@@ -239,7 +239,7 @@ pub fn pipeline(
                 return Ok(());
             }
             if progress {
-                eprint!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
+                crate::note_partial!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
             }
             if let Some(i) = stop {
                 let bad = &chunk[i];
@@ -269,7 +269,7 @@ pub fn pipeline(
                 // A chunk's warnings come just before its records, as they did when
                 // one thread did both (and not at all after a failed write).
                 for w in warnings {
-                    eprintln!("{w}");
+                    crate::note!("{w}");
                 }
                 let t = Instant::now();
                 let r = chunk
@@ -293,7 +293,7 @@ pub fn pipeline(
     });
     times.write += write_s;
     if progress {
-        eprintln!();
+        crate::note!();
     }
     // A run stopped by a bad ray still closes its JSON array.
     if matches!(outcome, Err(Error::BrokenPipe)) {

@@ -123,7 +123,7 @@ pub fn load_scene(path: &Path, common: &Common) -> Result<Scene, Error> {
     let scene = Scene::load(path, &options)?;
     if !common.quiet {
         for w in &scene.warnings {
-            eprintln!("raypick: warning: {}: {w}", path.display());
+            crate::note!("raypick: warning: {}: {w}", path.display());
         }
     }
     Ok(scene)

@@ -28,7 +28,7 @@ pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
     times.load = t.elapsed().as_secs_f64();
     let camera = Camera::from_args(&args.camera, Some(&scene))?;
     if common.verbose {
-        eprintln!("raypick: camera: {}", camera.as_flags());
+        crate::note!("raypick: camera: {}", camera.as_flags());
     }
     let pixels = flag_pixels(&args.pixel, &camera)?;
     let mut source = PixelSource::new(camera, defaults, pixels);

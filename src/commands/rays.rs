@@ -27,7 +27,7 @@ pub fn run(args: &RaysArgs, common: &Common) -> Result<(), Error> {
         .transpose()?;
     let camera = Camera::from_args(&args.camera, scene.as_ref())?;
     if common.verbose {
-        eprintln!("raypick: camera: {}", camera.as_flags());
+        crate::note!("raypick: camera: {}", camera.as_flags());
     }
     let mut out = Output::open(args.output.as_deref())?;
     write_rays(&camera, args.format, &mut out)?;

@@ -49,7 +49,7 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     let scene = load_scene(&args.mesh, common)?;
     let camera = Camera::from_args(&args.camera, Some(&scene))?;
     if common.verbose {
-        eprintln!("raypick: camera: {}", camera.as_flags());
+        crate::note!("raypick: camera: {}", camera.as_flags());
     }
     let preview_bytes = match (&args.preview, pass) {
         (None, _) => 0,
