@@ -758,26 +758,42 @@ fn prefetch(p: *const u8, lines: usize) {
     let _ = (p, lines);
 }
 
-/// The traversal stack: [`Stack::INLINE`] entries inline; when a node's children
-/// would not fit, the bottom half moves to a Vec (and comes back when the inline part
-/// empties), so the stack is never clamped and the top is always contiguous.
-struct Stack {
-    inline: [Entry; Stack::INLINE],
-    len: usize,
-    spill: Vec<Entry>,
+/// What the traversal stacks hold: a copyable entry with a sort key (an entry
+/// distance, or `any`'s octant key).
+trait Keyed: Copy {
+    const EMPTY: Self;
+    fn key(&self) -> f32;
 }
 
-impl Stack {
-    const INLINE: usize = 64;
-
+impl Keyed for Entry {
+    const EMPTY: Entry = Entry {
+        child: 0,
+        count: 0,
+        dist: 0.0,
+    };
     #[inline(always)]
-    fn new() -> Stack {
+    fn key(&self) -> f32 {
+        self.dist
+    }
+}
+
+/// The traversal stack: [`INLINE`] entries inline; when a node's children would not
+/// fit, the bottom half moves to a Vec (and comes back when the inline part
+/// empties), so the stack is never clamped and the top is always contiguous.
+struct Stack<E: Keyed = Entry> {
+    inline: [E; INLINE],
+    len: usize,
+    spill: Vec<E>,
+}
+
+/// Entries a [`Stack`] holds inline.
+const INLINE: usize = 64;
+
+impl<E: Keyed> Stack<E> {
+    #[inline(always)]
+    fn new() -> Self {
         Stack {
-            inline: [Entry {
-                child: 0,
-                count: 0,
-                dist: 0.0,
-            }; Stack::INLINE],
+            inline: [E::EMPTY; INLINE],
             len: 0,
             spill: Vec::new(),
         }
@@ -786,14 +802,14 @@ impl Stack {
     /// Makes room for eight pushes.
     #[inline(always)]
     fn make_room(&mut self) {
-        if self.len + 8 > Stack::INLINE {
+        if self.len + 8 > INLINE {
             self.spill_bottom();
         }
     }
 
     #[cold]
     fn spill_bottom(&mut self) {
-        let half = Stack::INLINE / 2;
+        let half = INLINE / 2;
         self.spill.extend_from_slice(&self.inline[..half]);
         self.inline.copy_within(half..self.len, 0);
         self.len -= half;
@@ -801,7 +817,7 @@ impl Stack {
 
     /// Pushes after [`Stack::make_room`] (at most eight times).
     #[inline(always)]
-    fn push(&mut self, e: Entry) {
+    fn push(&mut self, e: E) {
         self.inline[self.len] = e;
         self.len += 1;
     }
@@ -813,7 +829,7 @@ impl Stack {
         for i in base + 1..self.len {
             let x = self.inline[i];
             let mut j = i;
-            while j > base && self.inline[j - 1].dist < x.dist {
+            while j > base && self.inline[j - 1].key() < x.key() {
                 self.inline[j] = self.inline[j - 1];
                 j -= 1;
             }
@@ -823,13 +839,13 @@ impl Stack {
 
     /// Pops right after pushes (the inline part is not empty).
     #[inline(always)]
-    fn pop_unchecked(&mut self) -> Entry {
+    fn pop_unchecked(&mut self) -> E {
         self.len -= 1;
         self.inline[self.len]
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<Entry> {
+    fn pop(&mut self) -> Option<E> {
         if self.len == 0 {
             if self.spill.is_empty() {
                 return None;
@@ -842,7 +858,7 @@ impl Stack {
 
     #[cold]
     fn refill(&mut self) {
-        let k = self.spill.len().min(Stack::INLINE / 2);
+        let k = self.spill.len().min(INLINE / 2);
         let from = self.spill.len() - k;
         self.inline[..k].copy_from_slice(&self.spill[from..]);
         self.spill.truncate(from);

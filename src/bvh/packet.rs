@@ -12,7 +12,7 @@
 //! leaves in the same sequence and stops at the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
-use super::{Bvh, Hit, TraceRay};
+use super::{Bvh, Hit, Keyed, Stack, TraceRay};
 use crate::intersect::Kernel;
 
 /// Rays per packet.
@@ -26,6 +26,19 @@ struct Entry {
     count: u32,
     rays: u32,
     dist: f32,
+}
+
+impl Keyed for Entry {
+    const EMPTY: Entry = Entry {
+        child: 0,
+        count: 0,
+        rays: 0,
+        dist: 0.0,
+    };
+    #[inline(always)]
+    fn key(&self) -> f32 {
+        self.dist
+    }
 }
 
 impl Bvh {
@@ -110,7 +123,7 @@ impl Bvh {
         let mut tmax: [f32; PACKET] = std::array::from_fn(|k| rays[k].tmax);
         let mut limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(tmax[k]));
         let mut best: [Option<Hit>; PACKET] = [None; PACKET];
-        let mut stack: Vec<Entry> = Vec::with_capacity(64);
+        let mut stack: Stack<Entry> = Stack::new();
         let mut cur = Entry {
             child: 0,
             count: 0,
@@ -145,23 +158,16 @@ impl Bvh {
                         continue;
                     }
                     // Pushed highest slot first, then sorted far to near (stable).
-                    let base = stack.len();
+                    stack.make_room();
+                    let base = stack.len;
                     let mut u = union;
                     while u != 0 {
                         let slot = 31 - u.leading_zeros();
                         u &= !(1 << slot);
                         stack.push(entry(slot as usize));
                     }
-                    for i in base + 1..stack.len() {
-                        let x = stack[i];
-                        let mut j = i;
-                        while j > base && stack[j - 1].dist < x.dist {
-                            stack[j] = stack[j - 1];
-                            j -= 1;
-                        }
-                        stack[j] = x;
-                    }
-                    cur = stack.pop().expect("just pushed");
+                    stack.sort_top(base);
+                    cur = stack.pop_unchecked();
                     continue;
                 }
             } else {
@@ -273,7 +279,7 @@ impl Bvh {
         let mut found: [Option<Hit>; PACKET] = [None; PACKET];
         let mut active: u32 = (1 << PACKET) - 1;
         let sign = rc[0].sign;
-        let mut stack: Vec<Entry> = Vec::with_capacity(64);
+        let mut stack: Stack<Entry> = Stack::new();
         let mut cur = Entry {
             child: 0,
             count: 0,
@@ -309,23 +315,16 @@ impl Bvh {
                     }
                     // As a single walk does: highest slot pushed first, then sorted
                     // by key, far to near, keeping the push order of equal keys.
-                    let base = stack.len();
+                    stack.make_room();
+                    let base = stack.len;
                     let mut u = union;
                     while u != 0 {
                         let slot = 31 - u.leading_zeros();
                         u &= !(1 << slot);
                         stack.push(entry(slot as usize));
                     }
-                    for i in base + 1..stack.len() {
-                        let x = stack[i];
-                        let mut j = i;
-                        while j > base && stack[j - 1].dist < x.dist {
-                            stack[j] = stack[j - 1];
-                            j -= 1;
-                        }
-                        stack[j] = x;
-                    }
-                    cur = stack.pop().expect("just pushed");
+                    stack.sort_top(base);
+                    cur = stack.pop_unchecked();
                     continue;
                 }
             } else {
