@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 use raypick::bvh::packet::PACKET;
-use raypick::bvh::{BuildQuality, Bvh, SimdPath, TraceRay, brute};
+use raypick::bvh::{BuildQuality, Bvh, Hit, SimdPath, TraceRay, brute};
 use raypick::intersect::{Seed, Watertight};
 use raypick::random::SplitMix64;
 use raypick::scene::{Part, Scene, TriangleSource};
@@ -132,41 +132,32 @@ fn check(scene: &Scene, rays: &[TraceRay], quality: BuildQuality) -> usize {
 /// exactly the per-ray answers, on every path, and with culling through `accept`.
 fn check_batches(bvh: &mut Bvh, rays: &[TraceRay]) {
     let odd = |t: u32| t % 2 == 1;
+    // Each batch answer against the per-ray answer.
+    let same = |what: &str, out: &[Option<Hit>], one: &dyn Fn(&TraceRay) -> Option<Hit>| {
+        for (k, (ray, got)) in rays.iter().zip(out).enumerate() {
+            assert_eq!(*got, one(ray), "{what}, ray {k}");
+        }
+    };
     for &p in &paths() {
         assert!(bvh.set_simd_path(p));
+        let bvh = &*bvh;
         let mut out = vec![None; rays.len()];
         bvh.closest_many(Watertight, rays, |_| true, &mut out);
-        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
-            assert_eq!(
-                *got,
-                bvh.closest(Watertight, ray, |_| true),
-                "closest_many, ray {k}, {p:?}"
-            );
-        }
+        same(&format!("closest_many, {p:?}"), &out, &|r| {
+            bvh.closest(Watertight, r, |_| true)
+        });
         bvh.closest_many(Seed, rays, odd, &mut out);
-        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
-            assert_eq!(
-                *got,
-                bvh.closest(Seed, ray, odd),
-                "closest_many (seed, odd), ray {k}, {p:?}"
-            );
-        }
+        same(&format!("closest_many (seed, odd), {p:?}"), &out, &|r| {
+            bvh.closest(Seed, r, odd)
+        });
         bvh.any_many(Watertight, rays, |_| true, &mut out);
-        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
-            assert_eq!(
-                *got,
-                bvh.any(Watertight, ray, |_| true),
-                "any_many, ray {k}, {p:?}"
-            );
-        }
+        same(&format!("any_many, {p:?}"), &out, &|r| {
+            bvh.any(Watertight, r, |_| true)
+        });
         bvh.any_many(Watertight, rays, odd, &mut out);
-        for (k, (ray, got)) in rays.iter().zip(&out).enumerate() {
-            assert_eq!(
-                *got,
-                bvh.any(Watertight, ray, odd),
-                "any_many (odd), ray {k}, {p:?}"
-            );
-        }
+        same(&format!("any_many (odd), {p:?}"), &out, &|r| {
+            bvh.any(Watertight, r, odd)
+        });
     }
 }
 

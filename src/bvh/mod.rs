@@ -303,13 +303,7 @@ impl Bvh {
         ray: &TraceRay,
         accept: impl Fn(u32) -> bool,
     ) -> Option<Hit> {
-        let p = kernel.prepare(ray.origin, ray.direction);
-        let mut best: Option<Hit> = None;
-        let mut tmax = ray.tmax;
-        self.traverse::<false>(ray, &mut tmax, |first, count, tmax| {
-            self.closest_leaf::<K>(&p, first, count, ray.tmin, tmax, &accept, &mut best)
-        });
-        best
+        self.one::<K, false>(kernel, ray, &accept)
     }
 
     /// Some hit in `[tmin, tmax]`: the first one found, children taken in octant
@@ -320,13 +314,7 @@ impl Bvh {
         ray: &TraceRay,
         accept: impl Fn(u32) -> bool,
     ) -> Option<Hit> {
-        let p = kernel.prepare(ray.origin, ray.direction);
-        let mut found = None;
-        let mut tmax = ray.tmax;
-        self.traverse::<true>(ray, &mut tmax, |first, count, tmax| {
-            self.any_leaf::<K>(&p, first, count, ray.tmin, tmax, &accept, &mut found)
-        });
-        found
+        self.one::<K, true>(kernel, ray, &accept)
     }
 
     /// [`Bvh::closest`] for each of `rays` into `out` (same length): the same
@@ -339,45 +327,7 @@ impl Bvh {
         accept: impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
-        assert_eq!(rays.len(), out.len());
-        for (rs, os) in rays
-            .chunks(packet::PACKET)
-            .zip(out.chunks_mut(packet::PACKET))
-        {
-            if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs)
-                && self.coherent(rs)
-            {
-                self.closest_packet(kernel, rs, &accept, os);
-                continue;
-            }
-            for (rs, os) in rs.chunks(LANES).zip(os.chunks_mut(LANES)) {
-                self.closest_lockstep(kernel, rs, &accept, os);
-            }
-        }
-    }
-
-    fn closest_lockstep<K: Kernel>(
-        &self,
-        kernel: K,
-        rs: &[TraceRay],
-        accept: &impl Fn(u32) -> bool,
-        os: &mut [Option<Hit>],
-    ) {
-        let Some(rs) = self.lockstep(rs) else {
-            for (r, o) in rs.iter().zip(os.iter_mut()) {
-                *o = self.closest(kernel, r, accept);
-            }
-            return;
-        };
-        let p: [K::Prepared; LANES] =
-            std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
-        let mut best: [Option<Hit>; LANES] = [None; LANES];
-        let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
-        self.traverse_n::<false>(rs, &mut tmax, |k, first, count, tmax| {
-            let best = &mut best[k];
-            self.closest_leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, accept, best)
-        });
-        os.copy_from_slice(&best);
+        self.many::<K, false>(kernel, rays, &accept, out)
     }
 
     /// [`Bvh::any`] for each of `rays` into `out` (same length): the same answers,
@@ -390,27 +340,78 @@ impl Bvh {
         accept: impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
+        self.many::<K, true>(kernel, rays, &accept, out)
+    }
+
+    /// The leaf visit of `any` (`ANY`) or of a closest-hit query.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn leaf_visit<K: Kernel, const ANY: bool>(
+        &self,
+        p: &K::Prepared,
+        first: u32,
+        count: u32,
+        tmin: f32,
+        tmax: &mut f32,
+        accept: &impl Fn(u32) -> bool,
+        hit: &mut Option<Hit>,
+    ) -> bool {
+        if ANY {
+            self.any_leaf::<K>(p, first, count, tmin, tmax, accept, hit)
+        } else {
+            self.closest_leaf::<K>(p, first, count, tmin, tmax, accept, hit)
+        }
+    }
+
+    /// One ray's `any` (`ANY`) or closest hit.
+    fn one<K: Kernel, const ANY: bool>(
+        &self,
+        kernel: K,
+        ray: &TraceRay,
+        accept: &impl Fn(u32) -> bool,
+    ) -> Option<Hit> {
+        let p = kernel.prepare(ray.origin, ray.direction);
+        let mut hit = None;
+        let mut tmax = ray.tmax;
+        self.traverse::<ANY>(ray, &mut tmax, |first, count, tmax| {
+            self.leaf_visit::<K, ANY>(&p, first, count, ray.tmin, tmax, accept, &mut hit)
+        });
+        hit
+    }
+
+    /// `any` (`ANY`) or closest hits of `rays` into `out`: coherent groups of eight
+    /// as packets (for `any` also of one octant), the rest [`LANES`] at a time.
+    fn many<K: Kernel, const ANY: bool>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
         assert_eq!(rays.len(), out.len());
         for (rs, os) in rays
             .chunks(packet::PACKET)
             .zip(out.chunks_mut(packet::PACKET))
         {
-            if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs) {
-                let octant = std::array::from_fn(|k| {
-                    RayConsts::new(rs[k].origin, rs[k].direction, rs[k].tmin).octant
-                });
-                if self.coherent_octant(rs, &octant) {
-                    self.any_packet(kernel, rs, &accept, os);
-                    continue;
+            if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs)
+                && if ANY {
+                    self.coherent_octant(rs)
+                } else {
+                    self.coherent(rs)
                 }
+            {
+                self.packet::<K, ANY>(kernel, rs, accept, os);
+                continue;
             }
             for (rs, os) in rs.chunks(LANES).zip(os.chunks_mut(LANES)) {
-                self.any_lockstep(kernel, rs, &accept, os);
+                self.in_lockstep::<K, ANY>(kernel, rs, accept, os);
             }
         }
     }
 
-    fn any_lockstep<K: Kernel>(
+    /// Up to [`LANES`] rays: in lockstep when they form a group ([`Bvh::lockstep`]),
+    /// else one at a time.
+    fn in_lockstep<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
         rs: &[TraceRay],
@@ -419,19 +420,19 @@ impl Bvh {
     ) {
         let Some(rs) = self.lockstep(rs) else {
             for (r, o) in rs.iter().zip(os.iter_mut()) {
-                *o = self.any(kernel, r, accept);
+                *o = self.one::<K, ANY>(kernel, r, accept);
             }
             return;
         };
         let p: [K::Prepared; LANES] =
             std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
-        let mut found: [Option<Hit>; LANES] = [None; LANES];
+        let mut hits: [Option<Hit>; LANES] = [None; LANES];
         let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
-        self.traverse_n::<true>(rs, &mut tmax, |k, first, count, tmax| {
-            let found = &mut found[k];
-            self.any_leaf::<K>(&p[k], first, count, rs[k].tmin, tmax, accept, found)
+        self.traverse_n::<ANY>(rs, &mut tmax, |k, first, count, tmax| {
+            let hit = &mut hits[k];
+            self.leaf_visit::<K, ANY>(&p[k], first, count, rs[k].tmin, tmax, accept, hit)
         });
-        os.copy_from_slice(&found);
+        os.copy_from_slice(&hits);
     }
 
     /// `rays` as a full group that can walk in lockstep: [`LANES`] of them, a

@@ -92,13 +92,19 @@ pub struct RayConsts {
     pub tmin: f32,
     /// Per axis, -1 where the ray goes towards -∞ (negative inverse), else 1.
     pub sign: [f32; 3],
-    /// Bit a: axis a has a negative inverse (the ray's octant).
-    pub octant: u32,
 }
 
 /// `1 + 2^-20`: covers the relative error of the near distance (γ₃) and of the far
 /// distance with the scaled inverse (γ₄), with room to spare.
 pub const FAR_SCALE: f32 = 1.0 + 1.0 / (1 << 20) as f32;
+
+/// Bit a set where the ray goes towards -∞ on axis a (a negative inverse, so
+/// `-0.0` counts as negative): the ray's octant.
+#[inline(always)]
+pub fn octant_of(direction: glam::Vec3) -> u32 {
+    let neg = direction.to_array().map(|d| (1.0 / d < 0.0) as u32);
+    neg[0] | neg[1] << 1 | neg[2] << 2
+}
 
 impl RayConsts {
     pub fn new(origin: glam::Vec3, direction: glam::Vec3, tmin: f32) -> RayConsts {
@@ -112,7 +118,6 @@ impl RayConsts {
             far_row: [0, 1, 2].map(|a| 2 * a + 1 - neg[a]),
             tmin,
             sign: neg.map(|n| if n == 1 { -1.0 } else { 1.0 }),
-            octant: (neg[0] | neg[1] << 1 | neg[2] << 2) as u32,
         }
     }
 }
@@ -274,6 +279,66 @@ impl ChildTest for Avx2 {
     }
 }
 
+/// The six plane rows of `node`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_rows(node: &WideNode) -> [std::arch::x86_64::__m256; 6] {
+    use std::arch::x86_64::*;
+    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
+    std::array::from_fn(|k| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) })
+}
+
+/// One ray's entry and exit distances for all eight children (see [`ChildTest`]):
+/// the AVX2 form of [`Scalar`]'s arithmetic, shared by the single-ray and the
+/// packet test.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_entry_exit<const SIGNED: bool>(
+    rows: &[std::arch::x86_64::__m256; 6],
+    r: &RayConsts,
+    tmax: f32,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use std::arch::x86_64::*;
+    let inv_far = if SIGNED { r.inv } else { r.inv_far };
+    let mut tn = [_mm256_setzero_ps(); 3];
+    let mut tf = [_mm256_setzero_ps(); 3];
+    for a in 0..3 {
+        let oa = _mm256_set1_ps(r.o[a]);
+        tn[a] = _mm256_mul_ps(
+            _mm256_sub_ps(rows[r.near_row[a]], oa),
+            _mm256_set1_ps(r.inv[a]),
+        );
+        tf[a] = _mm256_mul_ps(
+            _mm256_sub_ps(rows[r.far_row[a]], oa),
+            _mm256_set1_ps(inv_far[a]),
+        );
+    }
+    let tmin = _mm256_set1_ps(r.tmin);
+    let tmax = _mm256_set1_ps(tmax);
+    if SIGNED {
+        let sign = _mm256_set1_ps(-0.0);
+        let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
+        let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
+        let slab = _mm256_set1_ps(SLAB_SLACK);
+        let n = _mm256_min_ps(
+            _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab)),
+            n,
+        );
+        let f = _mm256_max_ps(
+            _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab)),
+            f,
+        );
+        (_mm256_max_ps(n, tmin), _mm256_min_ps(f, tmax))
+    } else {
+        (
+            _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), _mm256_max_ps(tn[2], tmin)),
+            _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), _mm256_min_ps(tf[2], tmax)),
+        )
+    }
+}
+
 /// [`ChildTest::test_packet`] with the per-ray results kept in vectors: the child
 /// masks become per-slot ray bits with an and/or, the nearest distances a blend and
 /// a min, so no ray's answer goes through memory.
@@ -289,9 +354,7 @@ fn avx2_packet<const P: usize>(
     child_near: &mut [f32; 8],
 ) -> u32 {
     use std::arch::x86_64::*;
-    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
-    let rows: [__m256; 6] =
-        std::array::from_fn(|k| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) });
+    let rows = avx2_rows(node);
     let inf = _mm256_set1_ps(f32::INFINITY);
     let mut cn = inf;
     let mut cr = _mm256_setzero_si256();
@@ -299,28 +362,7 @@ fn avx2_packet<const P: usize>(
     while m != 0 {
         let k = m.trailing_zeros() as usize;
         m &= m - 1;
-        let r = &r[k];
-        let mut tn = [_mm256_setzero_ps(); 3];
-        let mut tf = [_mm256_setzero_ps(); 3];
-        for a in 0..3 {
-            let oa = _mm256_set1_ps(r.o[a]);
-            tn[a] = _mm256_mul_ps(
-                _mm256_sub_ps(rows[r.near_row[a]], oa),
-                _mm256_set1_ps(r.inv[a]),
-            );
-            tf[a] = _mm256_mul_ps(
-                _mm256_sub_ps(rows[r.far_row[a]], oa),
-                _mm256_set1_ps(r.inv_far[a]),
-            );
-        }
-        let n = _mm256_max_ps(
-            _mm256_max_ps(tn[0], tn[1]),
-            _mm256_max_ps(tn[2], _mm256_set1_ps(r.tmin)),
-        );
-        let f = _mm256_min_ps(
-            _mm256_min_ps(tf[0], tf[1]),
-            _mm256_min_ps(tf[2], _mm256_set1_ps(tmax[k])),
-        );
+        let (n, f) = avx2_entry_exit::<false>(&rows, &r[k], tmax[k]);
         let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(n, f);
         cn = _mm256_min_ps(_mm256_blendv_ps(inf, n, hit), cn);
         cr = _mm256_or_si256(
@@ -349,44 +391,7 @@ fn avx2_test<const SIGNED: bool>(
     near: &mut [f32; 8],
 ) -> u32 {
     use std::arch::x86_64::*;
-    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
-    let row = |k: usize| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) };
-    let inv_far = if SIGNED { r.inv } else { r.inv_far };
-    let mut tn = [_mm256_setzero_ps(); 3];
-    let mut tf = [_mm256_setzero_ps(); 3];
-    for a in 0..3 {
-        let oa = _mm256_set1_ps(r.o[a]);
-        tn[a] = _mm256_mul_ps(
-            _mm256_sub_ps(row(r.near_row[a]), oa),
-            _mm256_set1_ps(r.inv[a]),
-        );
-        tf[a] = _mm256_mul_ps(
-            _mm256_sub_ps(row(r.far_row[a]), oa),
-            _mm256_set1_ps(inv_far[a]),
-        );
-    }
-    let tmin = _mm256_set1_ps(r.tmin);
-    let tmax = _mm256_set1_ps(tmax);
-    let (n, f) = if SIGNED {
-        let sign = _mm256_set1_ps(-0.0);
-        let n = _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), tn[2]);
-        let f = _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), tf[2]);
-        let slab = _mm256_set1_ps(SLAB_SLACK);
-        let n = _mm256_min_ps(
-            _mm256_sub_ps(n, _mm256_mul_ps(_mm256_andnot_ps(sign, n), slab)),
-            n,
-        );
-        let f = _mm256_max_ps(
-            _mm256_add_ps(f, _mm256_mul_ps(_mm256_andnot_ps(sign, f), slab)),
-            f,
-        );
-        (_mm256_max_ps(n, tmin), _mm256_min_ps(f, tmax))
-    } else {
-        (
-            _mm256_max_ps(_mm256_max_ps(tn[0], tn[1]), _mm256_max_ps(tn[2], tmin)),
-            _mm256_min_ps(_mm256_min_ps(tf[0], tf[1]), _mm256_min_ps(tf[2], tmax)),
-        )
-    };
+    let (n, f) = avx2_entry_exit::<SIGNED>(&avx2_rows(node), r, tmax);
     // SAFETY: `near` is 8 f32s; the unaligned store writes exactly those.
     unsafe { _mm256_storeu_ps(near.as_mut_ptr(), n) };
     let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(n, f)) as u32;

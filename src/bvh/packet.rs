@@ -68,8 +68,17 @@ impl Bvh {
         })
     }
 
-    /// [`Bvh::closest`] for a coherent packet (see [`Bvh::coherent`]).
-    pub(super) fn closest_packet<K: Kernel>(
+    /// Whether `rays` can trace `any` as a packet: coherent, and all in one octant
+    /// (so they share the octant order of `any`).
+    pub(super) fn coherent_octant(&self, rays: &[TraceRay; PACKET]) -> bool {
+        let o = node::octant_of(rays[0].direction);
+        rays.iter().all(|r| node::octant_of(r.direction) == o) && self.coherent(rays)
+    }
+
+    /// [`Bvh::closest`] (`ANY = false`, a coherent packet, see [`Bvh::coherent`]) or
+    /// [`Bvh::any`] (`ANY = true`, one octant, see [`Bvh::coherent_octant`]) for each
+    /// ray of the packet, into `out`.
+    pub(super) fn packet<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
         rays: &[TraceRay; PACKET],
@@ -81,16 +90,16 @@ impl Bvh {
             super::SimdPath::Avx2 => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.packet_avx2(kernel, rays, accept, out) }
+                unsafe { self.packet_avx2::<K, ANY>(kernel, rays, accept, out) }
             }
             // SAFETY: the scalar test needs no CPU feature.
-            _ => unsafe { self.packet::<node::Scalar, K>(kernel, rays, accept, out) },
+            _ => unsafe { self.packet_walk::<node::Scalar, K, ANY>(kernel, rays, accept, out) },
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn packet_avx2<K: Kernel>(
+    fn packet_avx2<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
         rays: &[TraceRay; PACKET],
@@ -98,17 +107,24 @@ impl Bvh {
         out: &mut [Option<Hit>],
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.packet::<node::Avx2, K>(kernel, rays, accept, out) }
+        unsafe { self.packet_walk::<node::Avx2, K, ANY>(kernel, rays, accept, out) }
     }
 
-    /// The packet walk. Children are taken in order of the nearest entry distance
-    /// among the rays that entered them; a popped entry is dropped when it lies
-    /// beyond every one of its rays' current hits.
+    /// The packet walk.
+    ///
+    /// Closest hits: children are taken in order of the nearest entry distance among
+    /// the rays that entered them; a popped entry keeps only the rays whose current
+    /// hit may still lie in its box.
+    ///
+    /// `any`: children in octant order (the same for every ray of the packet, and
+    /// the order each ray's own `any` walk takes), so each ray meets its leaves in
+    /// the order of its own walk and stops at the same first hit; a ray leaves the
+    /// packet when it has one.
     ///
     /// # Safety
     /// The CPU must support `T`'s instruction set.
     #[inline(always)]
-    unsafe fn packet<T: ChildTest, K: Kernel>(
+    unsafe fn packet_walk<T: ChildTest, K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
         rays: &[TraceRay; PACKET],
@@ -122,161 +138,8 @@ impl Bvh {
             std::array::from_fn(|k| kernel.prepare(rays[k].origin, rays[k].direction));
         let mut tmax: [f32; PACKET] = std::array::from_fn(|k| rays[k].tmax);
         let mut limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(tmax[k]));
-        let mut best: [Option<Hit>; PACKET] = [None; PACKET];
-        let mut stack: Stack<Entry> = Stack::new();
-        let mut cur = Entry {
-            child: 0,
-            count: 0,
-            rays: (1 << PACKET) - 1,
-            dist: 0.0,
-        };
-        loop {
-            if cur.count == 0 {
-                let node = &self.nodes[cur.child as usize];
-                let mut child_rays = [0u32; 8];
-                let mut child_near = [0f32; 8];
-                // SAFETY: forwarded from the caller.
-                let union = unsafe {
-                    T::test_packet(
-                        node,
-                        &rc,
-                        cur.rays,
-                        &limit,
-                        &mut child_rays,
-                        &mut child_near,
-                    )
-                };
-                if union != 0 {
-                    let entry = |slot: usize| Entry {
-                        child: node.child[slot],
-                        count: node.count[slot] as u32,
-                        rays: child_rays[slot],
-                        dist: child_near[slot],
-                    };
-                    if union & (union - 1) == 0 {
-                        cur = entry(union.trailing_zeros() as usize);
-                        continue;
-                    }
-                    // Pushed highest slot first, then sorted far to near (stable).
-                    stack.make_room();
-                    let base = stack.len;
-                    let mut u = union;
-                    while u != 0 {
-                        let slot = 31 - u.leading_zeros();
-                        u &= !(1 << slot);
-                        stack.push(entry(slot as usize));
-                    }
-                    stack.sort_top(base);
-                    cur = stack.pop_unchecked();
-                    continue;
-                }
-            } else {
-                let mut m = cur.rays;
-                while m != 0 {
-                    let k = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let best = &mut best[k];
-                    self.closest_leaf::<K>(
-                        &p[k],
-                        cur.child,
-                        cur.count,
-                        rays[k].tmin,
-                        &mut tmax[k],
-                        accept,
-                        best,
-                    );
-                    limit[k] = node::widen_tmax(tmax[k]);
-                }
-            }
-            loop {
-                let Some(mut e) = stack.pop() else {
-                    out.copy_from_slice(&best);
-                    return;
-                };
-                // Keep only the rays whose hit may still lie in the box.
-                let mut m = e.rays;
-                while m != 0 {
-                    let k = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    if e.dist > limit[k] {
-                        e.rays &= !(1 << k);
-                    }
-                }
-                if e.rays != 0 {
-                    cur = e;
-                    break;
-                }
-            }
-        }
-    }
-}
-
-impl Bvh {
-    /// Whether `rays` can trace `any` as a packet: coherent, and all in one octant
-    /// (so they share the octant order of `any`).
-    pub(super) fn coherent_octant(
-        &self,
-        rays: &[TraceRay; PACKET],
-        octant: &[u32; PACKET],
-    ) -> bool {
-        octant.iter().all(|&o| o == octant[0]) && self.coherent(rays)
-    }
-
-    /// [`Bvh::any`] for a packet of one octant (see [`Bvh::coherent_octant`]).
-    pub(super) fn any_packet<K: Kernel>(
-        &self,
-        kernel: K,
-        rays: &[TraceRay; PACKET],
-        accept: &impl Fn(u32) -> bool,
-        out: &mut [Option<Hit>],
-    ) {
-        match self.path {
-            #[cfg(target_arch = "x86_64")]
-            super::SimdPath::Avx2 => {
-                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
-                // said so (`build`, `set_simd_path`).
-                unsafe { self.any_packet_avx2(kernel, rays, accept, out) }
-            }
-            // SAFETY: the scalar test needs no CPU feature.
-            _ => unsafe { self.any_walk::<node::Scalar, K>(kernel, rays, accept, out) },
-        }
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn any_packet_avx2<K: Kernel>(
-        &self,
-        kernel: K,
-        rays: &[TraceRay; PACKET],
-        accept: &impl Fn(u32) -> bool,
-        out: &mut [Option<Hit>],
-    ) {
-        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.any_walk::<node::Avx2, K>(kernel, rays, accept, out) }
-    }
-
-    /// The packet walk for `any`: children in octant order (the same for every ray
-    /// of the packet, and the order each ray's own `any` walk takes), so each ray
-    /// meets its leaves in the order of its own walk and stops at the same first
-    /// hit; a ray leaves the packet when it has one.
-    ///
-    /// # Safety
-    /// The CPU must support `T`'s instruction set.
-    #[inline(always)]
-    unsafe fn any_walk<T: ChildTest, K: Kernel>(
-        &self,
-        kernel: K,
-        rays: &[TraceRay; PACKET],
-        accept: &impl Fn(u32) -> bool,
-        out: &mut [Option<Hit>],
-    ) {
-        let rc: [RayConsts; PACKET] = std::array::from_fn(|k| {
-            RayConsts::new(rays[k].origin, rays[k].direction, rays[k].tmin)
-        });
-        let p: [K::Prepared; PACKET] =
-            std::array::from_fn(|k| kernel.prepare(rays[k].origin, rays[k].direction));
-        let limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(rays[k].tmax));
-        let mut found: [Option<Hit>; PACKET] = [None; PACKET];
+        let mut hits: [Option<Hit>; PACKET] = [None; PACKET];
+        // Rays still walking (`any` drops a ray at its first hit).
         let mut active: u32 = (1 << PACKET) - 1;
         let sign = rc[0].sign;
         let mut stack: Stack<Entry> = Stack::new();
@@ -307,7 +170,11 @@ impl Bvh {
                         child: node.child[slot],
                         count: node.count[slot] as u32,
                         rays: child_rays[slot],
-                        dist: node::octant_key(node, slot, &sign),
+                        dist: if ANY {
+                            node::octant_key(node, slot, &sign)
+                        } else {
+                            child_near[slot]
+                        },
                     };
                     if union & (union - 1) == 0 {
                         cur = entry(union.trailing_zeros() as usize);
@@ -332,36 +199,51 @@ impl Bvh {
                 while m != 0 {
                     let k = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let mut tmax = rays[k].tmax;
-                    let found = &mut found[k];
-                    self.any_leaf::<K>(
-                        &p[k],
-                        cur.child,
-                        cur.count,
-                        rays[k].tmin,
-                        &mut tmax,
-                        accept,
-                        found,
-                    );
-                    if found.is_some() {
+                    let (first, count, tmin) = (cur.child, cur.count, rays[k].tmin);
+                    let hit = &mut hits[k];
+                    self.leaf_visit::<K, ANY>(&p[k], first, count, tmin, &mut tmax[k], accept, hit);
+                    if ANY && hit.is_some() {
                         active &= !(1 << k);
                     }
+                    limit[k] = node::widen_tmax(tmax[k]);
                 }
                 if active == 0 {
-                    out.copy_from_slice(&found);
-                    return;
-                }
-            }
-            loop {
-                let Some(mut e) = stack.pop() else {
-                    out.copy_from_slice(&found);
-                    return;
-                };
-                e.rays &= active;
-                if e.rays != 0 {
-                    cur = e;
                     break;
                 }
+            }
+            let Some(next) = self.next_entry::<ANY>(&mut stack, active, &limit) else {
+                break;
+            };
+            cur = next;
+        }
+        out.copy_from_slice(&hits);
+    }
+
+    /// Pops entries until one still has rays to walk it: the active ones, and for
+    /// closest hits only those whose current hit may still lie in the box (`any`'s
+    /// keys are not distances, and its `tmax` never shrinks).
+    #[inline(always)]
+    fn next_entry<const ANY: bool>(
+        &self,
+        stack: &mut Stack<Entry>,
+        active: u32,
+        limit: &[f32; PACKET],
+    ) -> Option<Entry> {
+        loop {
+            let mut e = stack.pop()?;
+            e.rays &= active;
+            if !ANY {
+                let mut m = e.rays;
+                while m != 0 {
+                    let k = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if e.dist > limit[k] {
+                        e.rays &= !(1 << k);
+                    }
+                }
+            }
+            if e.rays != 0 {
+                return Some(e);
             }
         }
     }
