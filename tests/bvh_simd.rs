@@ -456,3 +456,56 @@ fn detection_picks_an_available_path() {
         assert_eq!(p, SimdPath::Avx2);
     }
 }
+
+/// `Tracer::closest_batch` / `any_batch` sort a large incoherent batch before
+/// tracing it; every ray must still get its own per-ray answer, in input order,
+/// for both kernels, with and without culling, on any thread count.
+#[test]
+fn sorted_batches_answer_like_single_rays() {
+    use raypick::intersect::KernelKind;
+    use raypick::rays::Ray;
+    use raypick::trace::{Cull, Tracer};
+    let s = scene(soup(4000, 1.0, 0.06, 11));
+    let bvh = Bvh::build(&s, BuildQuality::Fast);
+    // More rays than the sorting threshold, incoherent, some starting inside.
+    let mut rays: Vec<Ray> = rays(5000, 1.0, 12)
+        .into_iter()
+        .map(|r| Ray {
+            origin: r.origin,
+            direction: r.direction,
+            tmin: r.tmin,
+            tmax: r.tmax,
+        })
+        .collect();
+    let mut rng = SplitMix64::new(13);
+    for r in rays.iter_mut().step_by(7) {
+        r.origin = Vec3::new(rng.f32(), rng.f32(), rng.f32());
+        r.tmax = 0.3;
+    }
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    for kernel in [KernelKind::Watertight, KernelKind::Seed] {
+        for cull in [Cull::None, Cull::Back] {
+            let mut t = Tracer::new(&s, &bvh);
+            t.kernel = kernel;
+            t.cull = cull;
+            let closest: Vec<Option<Hit>> = rays.iter().map(|r| t.closest(r)).collect();
+            let any: Vec<Option<Hit>> = rays.iter().map(|r| t.any(r)).collect();
+            assert!(closest.iter().filter(|h| h.is_some()).count() > 1000);
+            for threads in [1, 3] {
+                let mut out = vec![None; rays.len()];
+                pool(threads).install(|| t.closest_batch(&rays, &mut out));
+                assert_eq!(
+                    out, closest,
+                    "closest, {kernel:?} {cull:?} {threads} threads"
+                );
+                pool(threads).install(|| t.any_batch(&rays, &mut out));
+                assert_eq!(out, any, "any, {kernel:?} {cull:?} {threads} threads");
+            }
+        }
+    }
+}

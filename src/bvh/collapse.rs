@@ -27,13 +27,12 @@ pub const PADDING: u32 = u32::MAX;
 /// The most triangles one leaf child can reference (its count is a `u16`).
 const COUNT_MAX: usize = u16::MAX as usize;
 
-/// The collapsed tree: nodes (the root first), leaf blocks, and the triangle id of
-/// each block lane (`ids[4 * block + lane]`).
+/// The collapsed tree: nodes (the root first) and leaf blocks (with the triangle id
+/// of each lane, [`PADDING`] for unused ones).
 #[derive(Default)]
 pub struct Wide {
     pub nodes: Vec<WideNode>,
     pub blocks: Vec<TriBlock>,
-    pub ids: Vec<u32>,
 }
 
 /// The triangles each tree primitive stands for: one id each, or (when triangles
@@ -70,16 +69,21 @@ struct Input<'a> {
     /// Per binary node: the triangles below it, capped at `LEAF_TRIANGLES + 1`;
     /// binary leaves (which cannot be opened) count 0.
     small: &'a [u8],
+    /// Per binary node: the wide leaves its subtree becomes when opened all the way
+    /// (subtrees of at most `LEAF_TRIANGLES` triangles are one), saturating at 255.
+    leaves: &'a [u8],
 }
 
-/// [`Input::small`] for every node of `bvh2`: one backward pass when children come
-/// after their parents (as PLOC leaves them), else a post-order walk.
-fn small_counts(bvh2: &Bvh2, members: Members<'_>) -> Vec<u8> {
+/// [`Input::small`] and [`Input::leaves`] for every node of `bvh2`: one backward
+/// pass when children come after their parents (as PLOC leaves them), else a
+/// post-order walk.
+fn small_counts(bvh2: &Bvh2, members: Members<'_>) -> (Vec<u8>, Vec<u8>) {
     let nodes = &bvh2.nodes;
     let cap = LEAF_TRIANGLES as usize + 1;
     let mut tris = vec![0u8; nodes.len()];
     let mut small = vec![0u8; nodes.len()];
-    let visit = |i: usize, tris: &mut [u8], small: &mut [u8]| {
+    let mut leaves = vec![0u8; nodes.len()];
+    let visit = |i: usize, tris: &mut [u8], small: &mut [u8], leaves: &mut [u8]| {
         let n = &nodes[i];
         if n.is_leaf() {
             let first = n.first_index as usize;
@@ -88,16 +92,22 @@ fn small_counts(bvh2: &Bvh2, members: Members<'_>) -> Vec<u8> {
                 c += members.of(p).len();
             }
             tris[i] = c.min(cap) as u8;
+            leaves[i] = 1;
         } else {
             let l = n.first_index as usize;
             let c = (tris[l] as usize + tris[l + 1] as usize).min(cap) as u8;
             tris[i] = c;
             small[i] = c;
+            leaves[i] = if c <= LEAF_TRIANGLES as u8 {
+                1
+            } else {
+                leaves[l].saturating_add(leaves[l + 1])
+            };
         }
     };
     if bvh2.children_are_ordered_after_parents {
         for i in (0..nodes.len()).rev() {
-            visit(i, &mut tris, &mut small);
+            visit(i, &mut tris, &mut small, &mut leaves);
         }
     } else {
         let mut order = Vec::with_capacity(nodes.len());
@@ -111,10 +121,10 @@ fn small_counts(bvh2: &Bvh2, members: Members<'_>) -> Vec<u8> {
             }
         }
         for &i in order.iter().rev() {
-            visit(i as usize, &mut tris, &mut small);
+            visit(i as usize, &mut tris, &mut small, &mut leaves);
         }
     }
-    small
+    (small, leaves)
 }
 
 struct Collapser<'a> {
@@ -138,12 +148,13 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
     if bvh2.nodes.is_empty() {
         return Wide::default();
     }
-    let small = small_counts(bvh2, members);
+    let (small, leaves) = small_counts(bvh2, members);
     let input = Input {
         bvh2,
         members,
         triangles,
         small: &small,
+        leaves: &leaves,
     };
     let mut top = Collapser::new(input);
     top.out.nodes.push(WideNode::EMPTY);
@@ -179,8 +190,6 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
         .reserve_exact(parts.iter().map(|p| p.nodes.len()).sum());
     out.blocks
         .reserve_exact(parts.iter().map(|p| p.blocks.len()).sum());
-    out.ids
-        .reserve_exact(parts.iter().map(|p| p.ids.len()).sum());
     for (part, &(_, w)) in parts.into_iter().zip(&pending) {
         // The part's root fills the node reserved for it; its other nodes are
         // appended, so its node `k >= 1` lands at `base + k - 1`.
@@ -202,7 +211,6 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
         out.nodes[w as usize] = fix(part.nodes[0]);
         out.nodes.extend(part.nodes[1..].iter().map(|&n| fix(n)));
         out.blocks.extend_from_slice(&part.blocks);
-        out.ids.extend_from_slice(&part.ids);
     }
     out
 }
@@ -241,17 +249,31 @@ impl<'a> Collapser<'a> {
             false,
         ];
         let mut n = 2;
-        while n < 8 {
+        let leaves = |k: u32| self.input.leaves[k as usize] as usize;
+        // Which child to open next: the largest by surface area among those `fits`
+        // allows. Opening one takes one more slot.
+        let pick = |kids: &[u32; 8], open: &[bool; 8], n: usize, fits: &dyn Fn(u32) -> bool| {
             let mut best: Option<(usize, f32)> = None;
             for i in 0..n {
-                if open[i] {
+                if open[i] && fits(kids[i]) {
                     let area = nodes[kids[i] as usize].aabb.half_area();
                     if best.is_none_or(|(_, a)| area > a) {
                         best = Some((i, area));
                     }
                 }
             }
-            let Some((i, _)) = best else { break };
+            best.map(|(i, _)| i)
+        };
+        // Children that would make a bottom node (at most eight leaves) are kept
+        // whole while a larger one can be opened, so bottom nodes come out full
+        // instead of many nodes of two or three leaves; then any child whose
+        // leaves all fit in the free slots is inlined. A node over at most eight
+        // leaves thus holds them all.
+        while n < 8 {
+            let free = 8 - n;
+            let i = pick(&kids, &open, n, &|k| leaves(k) > 8)
+                .or_else(|| pick(&kids, &open, n, &|k| leaves(k) <= free + 1));
+            let Some(i) = i else { break };
             let k = nodes[kids[i] as usize].first_index;
             kids[i] = k;
             kids[n] = k + 1;
@@ -305,15 +327,14 @@ impl<'a> Collapser<'a> {
         if tris.len() <= COUNT_MAX {
             let first_block = self.out.blocks.len() as u32;
             for chunk in tris.chunks(4) {
-                let mut block = TriBlock::default();
+                let mut block = TriBlock {
+                    id: [PADDING; 4],
+                    ..TriBlock::default()
+                };
                 for (lane, &id) in chunk.iter().enumerate() {
-                    block.set(lane, &self.input.triangles[id as usize]);
+                    block.set(lane, id, &self.input.triangles[id as usize]);
                 }
                 self.out.blocks.push(block);
-                self.out.ids.extend_from_slice(chunk);
-                self.out
-                    .ids
-                    .extend(std::iter::repeat_n(PADDING, 4 - chunk.len()));
             }
             return Child::Leaf {
                 first_block,

@@ -89,6 +89,16 @@ impl BuildQuality {
 pub const LANES: usize = 4;
 const PREFETCH: bool = true;
 
+/// [`prefetch`] of a child: node `child` (`leaf` false) or a leaf's first block.
+#[inline(always)]
+fn prefetch_child(bvh: &Bvh, child: u32, leaf: bool) {
+    if leaf {
+        prefetch::<TriBlock>(bvh.blocks.as_ptr().wrapping_add(child as usize));
+    } else {
+        prefetch::<WideNode>(bvh.nodes.as_ptr().wrapping_add(child as usize));
+    }
+}
+
 /// A ray as the BVH traverses it: unit direction, inclusive `[tmin, tmax]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TraceRay {
@@ -103,9 +113,6 @@ pub struct Bvh {
     nodes: Vec<WideNode>,
     /// Leaf triangles, four per block, in tree order.
     blocks: Vec<TriBlock>,
-    /// Block lane (`4 * block + lane`) → triangle id, [`collapse::PADDING`] for unused
-    /// lanes.
-    ids: Vec<u32>,
     /// Number of triangles in the tree.
     triangles: usize,
     /// The child-test implementation in use.
@@ -126,7 +133,6 @@ impl Bvh {
             return Bvh {
                 nodes: Vec::new(),
                 blocks: Vec::new(),
-                ids,
                 triangles: 0,
                 path,
             };
@@ -174,7 +180,6 @@ impl Bvh {
         Bvh {
             nodes: wide.nodes,
             blocks: wide.blocks,
-            ids: wide.ids,
             triangles: ids.len(),
             path,
         }
@@ -210,8 +215,8 @@ impl Bvh {
         self.nodes.is_empty()
     }
 
-    /// Calls `hit(lane, h)` for every lane of the leaf `first..` (`count` triangles)
-    /// the kernel hits within `[tmin, *tmax]`, in lane order; `hit` may shrink
+    /// Calls `hit(id, h, tmax)` for every triangle of the leaf `first..` (`count`
+    /// triangles) the kernel hits within `[tmin, *tmax]`, in lane order; `hit` may shrink
     /// `tmax` (later blocks are tested against the new value) and returns false to
     /// stop.
     #[inline(always)]
@@ -222,13 +227,14 @@ impl Bvh {
         count: u32,
         tmin: f32,
         tmax: &mut f32,
-        mut hit: impl FnMut(usize, TriangleHit, &mut f32) -> bool,
+        mut hit: impl FnMut(u32, TriangleHit, &mut f32) -> bool,
     ) -> bool {
         let mut left = count;
         let mut b = first as usize;
         while left > 0 {
             let lanes = if left >= 4 { 0xf } else { (1 << left) - 1 };
-            let hits = K::intersect_block(p, &self.blocks[b], lanes, tmin, *tmax);
+            let block = &self.blocks[b];
+            let hits = K::intersect_block(p, block, lanes, tmin, *tmax);
             let mut m = hits.mask;
             while m != 0 {
                 let lane = m.trailing_zeros() as usize;
@@ -238,7 +244,7 @@ impl Bvh {
                     u: hits.u[lane],
                     v: hits.v[lane],
                 };
-                if !hit(4 * b + lane, h, tmax) {
+                if !hit(block.id[lane], h, tmax) {
                     return false;
                 }
             }
@@ -262,8 +268,7 @@ impl Bvh {
         accept: &impl Fn(u32) -> bool,
         best: &mut Option<Hit>,
     ) -> bool {
-        self.leaf::<K>(p, first, count, tmin, tmax, |lane, h, tmax| {
-            let id = self.ids[lane];
+        self.leaf::<K>(p, first, count, tmin, tmax, |id, h, tmax| {
             if accept(id) && best.is_none_or(|b| h.t < b.t || (h.t == b.t && id < b.triangle)) {
                 *best = Some(hit(h, id));
                 *tmax = h.t;
@@ -286,8 +291,7 @@ impl Bvh {
         accept: &impl Fn(u32) -> bool,
         found: &mut Option<Hit>,
     ) -> bool {
-        self.leaf::<K>(p, first, count, tmin, tmax, |lane, h, _| {
-            let id = self.ids[lane];
+        self.leaf::<K>(p, first, count, tmin, tmax, |id, h, _| {
             if accept(id) {
                 *found = Some(hit(h, id));
                 return false;
@@ -499,8 +503,7 @@ impl Bvh {
         let p = kernel.prepare(ray.origin, ray.direction);
         let mut tmax = ray.tmax;
         self.traverse::<false>(ray, &mut tmax, |first, count, tmax| {
-            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |lane, h, _| {
-                let id = self.ids[lane];
+            self.leaf::<K>(&p, first, count, ray.tmin, tmax, |id, h, _| {
                 if accept(id) {
                     out.push(hit(h, id));
                 }
@@ -671,6 +674,10 @@ impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
                 let rest = mask & (mask - 1);
                 if rest == 0 {
                     self.cur = entry(a);
+                    if PREFETCH {
+                        // The walk comes back to it after the other rays' steps.
+                        prefetch_child(bvh, self.cur.child, self.cur.count != 0);
+                    }
                     return true;
                 }
                 // Ask for the children's memory now, so their cache misses overlap
@@ -679,12 +686,7 @@ impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
                 while m != 0 {
                     let slot = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let c = node.child[slot] as usize;
-                    if node.inner & (1 << slot) != 0 {
-                        prefetch(bvh.nodes.as_ptr().wrapping_add(c) as *const u8, 4);
-                    } else {
-                        prefetch(bvh.blocks.as_ptr().wrapping_add(c) as *const u8, 3);
-                    }
+                    prefetch_child(bvh, node.child[slot], node.inner & (1 << slot) == 0);
                 }
                 self.stack.make_room();
                 if rest & (rest - 1) == 0 {
@@ -741,22 +743,28 @@ struct Entry {
     dist: f32,
 }
 
-/// Hints that `lines` cache lines from `p` will be read soon. Never faults: a
-/// prefetch of any address is harmless.
+/// Hints that the `T` at `p` will be read soon: every cache line it touches. Never
+/// faults: a prefetch of any address is harmless.
 #[inline(always)]
-fn prefetch(p: *const u8, lines: usize) {
+fn prefetch<T>(p: *const T) {
     #[cfg(target_arch = "x86_64")]
-    for k in 0..lines {
-        // SAFETY: prefetch instructions do not access memory architecturally and
-        // cannot fault; SSE is part of the x86-64 baseline.
-        unsafe {
-            std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                p.wrapping_add(64 * k) as *const i8,
-            )
-        };
+    {
+        let first = p as usize & !63;
+        let last = (p as usize).wrapping_add(size_of::<T>() - 1) & !63;
+        let mut line = first;
+        while line <= last {
+            // SAFETY: prefetch instructions do not access memory architecturally
+            // and cannot fault; SSE is part of the x86-64 baseline.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    line as *const i8,
+                )
+            };
+            line += 64;
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = (p, lines);
+    let _ = p;
 }
 
 /// What the traversal stacks hold: a copyable entry with a sort key (an entry

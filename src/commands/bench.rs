@@ -37,22 +37,16 @@ pub fn run(args: &BenchArgs, common: &Common) -> Result<(), Error> {
     tracer.kernel = args.kernel;
     let mut times = Vec::new();
     let mut hits = 0;
+    let mut out = vec![None; rays.len()];
     for _ in 0..args.repeat {
         let t = Instant::now();
         let any = args.query == Query::Any;
-        hits = rays
-            .par_chunks(256)
-            .map(|rs| {
-                let mut out = [None; 256];
-                let out = &mut out[..rs.len()];
-                if any {
-                    tracer.any_many(rs, out);
-                } else {
-                    tracer.closest_many(rs, out);
-                }
-                out.iter().filter(|h| h.is_some()).count()
-            })
-            .sum();
+        if any {
+            tracer.any_batch(&rays, &mut out);
+        } else {
+            tracer.closest_batch(&rays, &mut out);
+        }
+        hits = out.iter().filter(|h| h.is_some()).count();
         times.push(t.elapsed().as_secs_f64());
         if !common.quiet {
             crate::note!("raypick bench: trace {:.4} s", times.last().unwrap());

@@ -214,9 +214,23 @@ pub fn pipeline(
             // ends where the buffered input ends (LineReader), and each chunk is
             // flushed once written.
             let t = Instant::now();
+            // Closest and any are traced for the whole chunk at once (a large
+            // batch of incoherent rays is sorted first, and groups of rays walk
+            // the tree together; the answers are those of one ray at a time).
+            let batched = trace_batch(tracer, todo, opts.query);
+            let mut starts = Vec::with_capacity(todo.len().div_ceil(PIECE));
+            let mut valid = 0;
+            for piece in todo.chunks(PIECE) {
+                starts.push(valid);
+                valid += piece.iter().filter(|r| r.ray.is_ok()).count();
+            }
             let pieces: Vec<(Vec<u8>, u64, Counts)> = todo
-                .par_chunks(1024)
-                .map(|piece| trace_piece(tracer, piece, schema, opts, format))
+                .par_chunks(PIECE)
+                .zip(starts.par_iter())
+                .map(|(piece, &start)| {
+                    let hits = batched.as_deref().map(|h| &h[start..]);
+                    trace_piece(tracer, piece, hits, schema, opts, format)
+                })
                 .collect();
             let trace_s = t.elapsed().as_secs_f64();
             times.trace += trace_s;
@@ -308,10 +322,39 @@ pub fn pipeline(
 /// A chunk for the writer thread: its `--on-error skip` warnings and its bytes.
 type Written = (Vec<String>, Vec<Vec<u8>>);
 
+/// Rays per parallel formatting task of a chunk.
+const PIECE: usize = 1024;
+
+/// The closest or any hit of every valid ray of `chunk`, in order (`None` for the
+/// other queries, which `trace_piece` traces ray by ray).
+fn trace_batch(
+    tracer: &Tracer,
+    chunk: &[InputRay],
+    query: Query,
+) -> Option<Vec<Option<crate::bvh::Hit>>> {
+    if !matches!(query, Query::Closest | Query::Any) {
+        return None;
+    }
+    let rays: Vec<crate::rays::Ray> = chunk
+        .iter()
+        .filter_map(|i| i.ray.as_ref().ok().copied())
+        .collect();
+    let mut hits = vec![None; rays.len()];
+    if query == Query::Any {
+        tracer.any_batch(&rays, &mut hits);
+    } else {
+        tracer.closest_batch(&rays, &mut hits);
+    }
+    Some(hits)
+}
+
 /// Traces and formats a run of consecutive rays; returns bytes, records, counts.
+/// `batched` holds the hits of its valid rays (and maybe more after them) when
+/// they were traced beforehand.
 fn trace_piece(
     tracer: &Tracer,
     piece: &[InputRay],
+    batched: Option<&[Option<crate::bvh::Hit>]>,
     schema: &Schema,
     opts: &CastOptions,
     format: &dyn Format,
@@ -322,24 +365,6 @@ fn trace_piece(
     let mut emit = |rec: &Record, bytes: &mut Vec<u8>| {
         format.record(rec, n, bytes);
         n += 1;
-    };
-    // Closest and any are traced for the whole piece at once (groups of rays walk
-    // the tree together; the answers are those of one ray at a time).
-    let batched: Option<Vec<Option<crate::bvh::Hit>>> = match opts.query {
-        Query::Closest | Query::Any => {
-            let rays: Vec<crate::rays::Ray> = piece
-                .iter()
-                .filter_map(|i| i.ray.as_ref().ok().copied())
-                .collect();
-            let mut hits = vec![None; rays.len()];
-            if opts.query == Query::Any {
-                tracer.any_many(&rays, &mut hits);
-            } else {
-                tracer.closest_many(&rays, &mut hits);
-            }
-            Some(hits)
-        }
-        _ => None,
     };
     let mut next = 0;
     for input in piece {
@@ -357,7 +382,7 @@ fn trace_piece(
         let surface_of = |h: &crate::bvh::Hit| {
             surface::evaluate(tracer.scene, h, ray.direction, &schema.attributes)
         };
-        let traced = match &batched {
+        let traced = match batched {
             Some(hits) => {
                 next += 1;
                 Traced::One(hits[next - 1])

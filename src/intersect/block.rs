@@ -11,12 +11,16 @@
 
 use glam::Vec3;
 
-/// Vertices of up to four triangles, `v[vertex][axis][lane]`. Unused lanes are zero
-/// and are never tested (callers pass a lane mask).
+/// Vertices of up to four triangles, `v[vertex][axis][lane]`, and their ids. Unused
+/// lanes are zero and are never tested (callers pass a lane mask). The ids sit in
+/// the block, after the vertices, so a hit's id is in a cache line the test has
+/// just read.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C, align(16))]
 pub struct TriBlock {
     pub v: [[[f32; 4]; 3]; 3],
+    /// The caller's id of each lane's triangle.
+    pub id: [u32; 4],
 }
 
 impl TriBlock {
@@ -27,8 +31,9 @@ impl TriBlock {
         [0, 1, 2].map(|k| Vec3::new(v[k][0][lane], v[k][1][lane], v[k][2][lane]))
     }
 
-    /// Stores `tri` in `lane`.
-    pub fn set(&mut self, lane: usize, tri: &[Vec3; 3]) {
+    /// Stores triangle `id`, `tri`, in `lane`.
+    pub fn set(&mut self, lane: usize, id: u32, tri: &[Vec3; 3]) {
+        self.id[lane] = id;
         for (k, p) in tri.iter().enumerate() {
             for a in 0..3 {
                 self.v[k][a][lane] = p[a];

@@ -215,7 +215,11 @@ mod block_tests {
             let mut block = TriBlock::default();
             for lane in 0..4 {
                 let c = v();
-                block.set(lane, &[c, c + (v() - 0.5) * 0.6, c + (v() - 0.5) * 0.6]);
+                block.set(
+                    lane,
+                    lane as u32,
+                    &[c, c + (v() - 0.5) * 0.6, c + (v() - 0.5) * 0.6],
+                );
             }
             // Aimed near one lane's triangle, so lanes hit often.
             let o = v() * 3.0 - 1.0;
@@ -228,10 +232,10 @@ mod block_tests {
             let (i, j) = ((k % 20) as f32 * 0.5, (k / 20) as f32 * 0.5);
             let mut block = TriBlock::default();
             let p = |a: f32, b: f32| Vec3::new(a, b, 0.0);
-            block.set(0, &[p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)]);
-            block.set(1, &[p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)]);
-            block.set(2, &[p(0.0, 0.0), p(0.0, 1.0), p(-1.0, 0.0)]);
-            block.set(3, &[p(0.0, 0.0), p(-1.0, 0.0), p(0.0, -1.0)]);
+            block.set(0, 0, &[p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)]);
+            block.set(1, 1, &[p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)]);
+            block.set(2, 2, &[p(0.0, 0.0), p(0.0, 1.0), p(-1.0, 0.0)]);
+            block.set(3, 3, &[p(0.0, 0.0), p(-1.0, 0.0), p(0.0, -1.0)]);
             cases.push((
                 block,
                 Vec3::new(i - 2.0, j - 2.0, 1.0),

@@ -11,6 +11,7 @@ pub mod ahead;
 pub mod camera;
 pub mod csv;
 pub mod json;
+pub mod order;
 
 use crate::Error;
 use glam::Vec3;
