@@ -1,5 +1,6 @@
 //! The acceleration structure: an 8-wide tree over the hittable triangles, built
-//! from obvhs's binary PLOC tree by [`collapse`] and traversed by raypick's own loop.
+//! from a binary tree (obvhs's PLOC, or [`sah`] for `--build high`) by [`collapse`]
+//! and traversed by raypick's own loop.
 //!
 //! obvhs builds the binary tree; raypick uses neither its CwBvh nor its traversal,
 //! whose behaviour gives wrong answers (../shared/HAZARDS.md: `-0.0` directions,
@@ -21,6 +22,7 @@ use crate::scene::Scene;
 pub mod collapse;
 pub mod node;
 pub mod packet;
+pub mod sah;
 
 use glam::Vec3;
 pub use node::SimdPath;
@@ -43,9 +45,14 @@ pub enum BuildQuality {
     /// Pick from the amount of work: few rays, fastest build.
     #[default]
     Auto,
+    /// PLOC, short search radius.
     Fastest,
+    /// PLOC plus a little reinsertion.
     Fast,
+    /// PLOC plus more reinsertion.
     Medium,
+    /// Top-down binned SAH ([`sah`]): about twice the build time of `fastest`,
+    /// 5-10% faster tracing of incoherent rays (bench/notes.md).
     High,
 }
 
@@ -79,8 +86,8 @@ impl BuildQuality {
             },
             BuildQuality::Fast | BuildQuality::Auto => P::fast_build(),
             BuildQuality::Medium => P::medium_build(),
-            // pre-splitting puts a triangle in several leaves; `all` dedupes anyway.
-            BuildQuality::High => P::slow_build(),
+            // Built by `sah`, not PLOC; these parameters are unused.
+            BuildQuality::High => P::medium_build(),
         }
     }
 }
@@ -121,7 +128,8 @@ pub struct Bvh {
 
 impl Bvh {
     /// Builds over the hittable triangles of `scene`: obvhs builds a binary tree
-    /// (PLOC, plus reinsertion for the better qualities), [`collapse`] turns it into
+    /// (PLOC, plus reinsertion for the better qualities; [`sah`] for `High`),
+    /// [`collapse`] turns it into
     /// 8-wide nodes and leaf blocks. Runs on a thread with a large stack, in case a
     /// degenerate input makes obvhs's tree very deep.
     pub fn build(scene: &Scene, quality: BuildQuality) -> Bvh {
@@ -151,6 +159,9 @@ impl Bvh {
                 .name("raypick-build".into())
                 .stack_size(1 << 30)
                 .spawn_scoped(s, || {
+                    if quality == BuildQuality::High {
+                        return sah::build(&aabbs);
+                    }
                     let indices = (0..aabbs.len() as u32).collect();
                     let mut bvh2 = obvhs::ploc::PlocBuilder::with_capacity(aabbs.len()).build(
                         params.ploc_search_distance,
