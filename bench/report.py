@@ -66,8 +66,10 @@ L.append("")
 # ---- throughput
 L.append("## Trace throughput (`raypick bench` vs Embree), 2 threads\n")
 L.append("Mrays/s, higher is better. Target: raypick ≥ 1.0× Embree. raypick traces the rays "
-         "as `cast` does: groups of four walk the tree in lockstep, and coherent groups of eight "
-         "(camera rays) trace as one packet; Embree answers one ray per call.\n")
+         "as `cast` does: an incoherent batch is first sorted by a coarse cell of origin and "
+         "direction (the sort is inside the timed trace; answers come back in input order), "
+         "groups of four walk the tree in lockstep, and coherent groups of eight "
+         "(camera rays) trace as one packet; Embree answers one ray per call, in file order.\n")
 L.append("| scene | rays | query | triangles | raypick Mrays/s | Embree Mrays/s | raypick / Embree |")
 L.append("|---|---|---|---|---|---|---|")
 cases = []
