@@ -116,7 +116,7 @@ pub struct Slots<'a, T> {
 // writes to one slot; the values moved in are `Send`.
 unsafe impl<T: Send> Sync for Slots<'_, T> {}
 
-impl<'a, T> Slots<'a, T> {
+impl<'a, T: Copy> Slots<'a, T> {
     pub fn new(slice: &'a mut [T]) -> Self {
         Slots {
             ptr: slice.as_mut_ptr(),
@@ -125,8 +125,8 @@ impl<'a, T> Slots<'a, T> {
         }
     }
 
-    /// Overwrites slot `i` (the old value is not dropped, so `T` should be
-    /// `Copy`-like). Panics if `i` is out of range.
+    /// Overwrites slot `i` (`T` is `Copy`: nothing needs dropping). Panics if `i`
+    /// is out of range.
     ///
     /// # Safety
     /// No other write or read of slot `i` may happen while `self` lives.
