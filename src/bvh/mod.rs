@@ -51,7 +51,7 @@ pub enum BuildQuality {
     Fast,
     /// PLOC plus more reinsertion.
     Medium,
-    /// Top-down binned SAH ([`sah`]): about twice the build time of `fastest`,
+    /// Top-down binned SAH ([`sah`]): 1.7× the build time of `fastest`,
     /// 5-10% faster tracing of incoherent rays (bench/notes.md).
     High,
 }

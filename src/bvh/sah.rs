@@ -9,6 +9,7 @@
 //! advance (a subtree over `n` primitives has `2n - 1` nodes), so the
 //! two halves of a split are built in parallel into disjoint parts of one array.
 
+use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::node::Bvh2Node;
@@ -30,39 +31,81 @@ fn build_with(aabbs: &[Aabb], deep: u32) -> Bvh2 {
     if n == 0 {
         return Bvh2::default();
     }
-    let centers: Vec<[f32; 3]> = aabbs.iter().map(|b| b.center().into()).collect();
-    let mut prims: Vec<u32> = (0..n as u32).collect();
+    // The primitives' boxes travel with their ids through the partitions, so
+    // every pass over a node's primitives reads memory in order.
+    let mut prims = Prims {
+        boxes: aabbs.to_vec(),
+        ids: (0..n as u32).collect(),
+    };
     let mut nodes = vec![Bvh2Node::new(Aabb::empty(), 0, 0); 2 * n - 1];
     let bounds = aabbs.iter().fold(Aabb::empty(), |a, b| a.union(b));
     let (root, below) = nodes.split_at_mut(1);
-    let input = Input {
-        aabbs,
-        centers: &centers,
-        deep,
-    };
-    subtree(&input, &mut prims, 0, 0, bounds, &mut root[0], below, 1);
+    subtree(deep, prims.view(), 0, 0, bounds, &mut root[0], below, 1);
     Bvh2 {
         nodes,
-        primitive_indices: prims,
+        primitive_indices: prims.ids,
         children_are_ordered_after_parents: true,
         ..Bvh2::default()
     }
 }
 
-struct Input<'a> {
-    aabbs: &'a [Aabb],
-    centers: &'a [[f32; 3]],
-    /// Depth from which nodes split at the median.
-    deep: u32,
+/// The primitives being built over: boxes and ids, side by side.
+struct Prims {
+    boxes: Vec<Aabb>,
+    ids: Vec<u32>,
+}
+
+impl Prims {
+    fn view(&mut self) -> View<'_> {
+        View {
+            boxes: &mut self.boxes,
+            ids: &mut self.ids,
+        }
+    }
+}
+
+/// A node's primitives: a range of [`Prims`].
+struct View<'a> {
+    boxes: &'a mut [Aabb],
+    ids: &'a mut [u32],
+}
+
+impl<'a> View<'a> {
+    fn len(&self) -> usize {
+        self.boxes.len()
+    }
+
+    fn split_at(self, k: usize) -> (View<'a>, View<'a>) {
+        let (bl, br) = self.boxes.split_at_mut(k);
+        let (il, ir) = self.ids.split_at_mut(k);
+        (View { boxes: bl, ids: il }, View { boxes: br, ids: ir })
+    }
+
+    fn swap(&mut self, i: usize, j: usize) {
+        self.boxes.swap(i, j);
+        self.ids.swap(i, j);
+    }
+
+    fn union(&self, range: std::ops::Range<usize>) -> Aabb {
+        self.boxes[range]
+            .iter()
+            .fold(Aabb::empty(), |acc, b| acc.union(b))
+    }
+}
+
+/// Twice a box's centre (the factor cancels in every use).
+#[inline(always)]
+fn centre2(b: &Aabb) -> Vec3A {
+    b.min + b.max
 }
 
 /// Builds the subtree over `prims` (at `first` in the final primitive order, at
-/// `depth`) with box `bounds`: its root into `me`, its other nodes into `below`,
-/// which starts at node index `below_at`.
+/// `depth`; median splits from depth `deep`) with box `bounds`: its root into `me`,
+/// its other nodes into `below`, which starts at node index `below_at`.
 #[allow(clippy::too_many_arguments)]
 fn subtree(
-    input: &Input,
-    prims: &mut [u32],
+    deep: u32,
+    mut prims: View,
     first: u32,
     depth: u32,
     bounds: Aabb,
@@ -75,17 +118,17 @@ fn subtree(
         *me = Bvh2Node::new(bounds, 1, first);
         return;
     }
-    let (left_n, left_box, right_box) = split(input, prims, depth >= input.deep);
+    let (left_n, left_box, right_box) = split(&mut prims, depth >= deep);
     *me = Bvh2Node::new(bounds, 0, below_at);
     let (pair, rest) = below.split_at_mut(2);
     let (left_below, right_below) = rest.split_at_mut(2 * (left_n - 1));
     let (left_me, right_me) = pair.split_at_mut(1);
-    let (left_prims, right_prims) = prims.split_at_mut(left_n);
+    let (left_prims, right_prims) = prims.split_at(left_n);
     let left_at = below_at + 2;
     let right_at = left_at + 2 * (left_n as u32 - 1);
-    let mut left = || {
+    let left = || {
         subtree(
-            input,
+            deep,
             left_prims,
             first,
             depth + 1,
@@ -95,9 +138,9 @@ fn subtree(
             left_at,
         )
     };
-    let mut right = || {
+    let right = || {
         subtree(
-            input,
+            deep,
             right_prims,
             first + left_n as u32,
             depth + 1,
@@ -118,90 +161,98 @@ fn subtree(
 /// Partitions `prims` by the cheapest binned split (or, if `median`, at the
 /// centroid median of the widest axis); returns the left count (at least 1, less
 /// than `prims.len()`) and both boxes.
-fn split(input: &Input, prims: &mut [u32], median: bool) -> (usize, Aabb, Aabb) {
-    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for &p in prims.iter() {
-        let c = input.centers[p as usize];
-        for a in 0..3 {
-            lo[a] = lo[a].min(c[a]);
-            hi[a] = hi[a].max(c[a]);
-        }
-    }
-    let union = |ps: &[u32]| {
-        ps.iter()
-            .fold(Aabb::empty(), |acc, &p| acc.union(&input.aabbs[p as usize]))
-    };
+fn split(prims: &mut View, median: bool) -> (usize, Aabb, Aabb) {
+    let n = prims.len();
+    let (lo, hi) =
+        prims
+            .boxes
+            .iter()
+            .fold((Vec3A::INFINITY, Vec3A::NEG_INFINITY), |(lo, hi), b| {
+                let c = centre2(b);
+                (lo.min(c), hi.max(c))
+            });
     if median {
-        let axis = (0..3)
-            .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
-            .unwrap_or(0);
-        let mid = prims.len() / 2;
-        prims.select_nth_unstable_by(mid, |&p, &q| {
-            let (c, d) = (
-                input.centers[p as usize][axis],
-                input.centers[q as usize][axis],
-            );
-            c.total_cmp(&d).then(p.cmp(&q))
+        let axis = (hi - lo).max_position();
+        let mid = n / 2;
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        order.select_nth_unstable_by(mid, |&p, &q| {
+            let (bp, bq) = (&prims.boxes[p as usize], &prims.boxes[q as usize]);
+            centre2(bp)[axis]
+                .total_cmp(&centre2(bq)[axis])
+                .then(prims.ids[p as usize].cmp(&prims.ids[q as usize]))
         });
-        return (mid, union(&prims[..mid]), union(&prims[mid..]));
+        let boxes: Vec<Aabb> = order.iter().map(|&i| prims.boxes[i as usize]).collect();
+        let ids: Vec<u32> = order.iter().map(|&i| prims.ids[i as usize]).collect();
+        prims.boxes.copy_from_slice(&boxes);
+        prims.ids.copy_from_slice(&ids);
+        return (mid, prims.union(0..mid), prims.union(mid..n));
     }
-    // Cost, axis, bin, bin scale of the best split so far.
-    let mut best: Option<(f32, usize, usize, f32)> = None;
-    for a in 0..3 {
-        let extent = hi[a] - lo[a];
-        if extent <= 0.0 || !extent.is_finite() {
-            continue;
+    // Per axis: bin scale (0 for an axis with no extent), counts and boxes; one
+    // pass over the primitives fills all three.
+    let extent = hi - lo;
+    let scale: [f32; 3] = std::array::from_fn(|a| {
+        if extent[a] > 0.0 && extent[a].is_finite() {
+            BINS as f32 / extent[a]
+        } else {
+            0.0
         }
-        let scale = BINS as f32 / extent;
-        let mut count = [0u32; BINS];
-        let mut boxes = [Aabb::empty(); BINS];
-        for &p in prims.iter() {
-            let b = bin(input.centers[p as usize][a], lo[a], scale);
-            count[b] += 1;
-            boxes[b] = boxes[b].union(&input.aabbs[p as usize]);
+    });
+    let mut count = [[0u32; BINS]; 3];
+    let mut boxes = [[Aabb::empty(); BINS]; 3];
+    for b in prims.boxes.iter() {
+        let c = centre2(b);
+        for a in 0..3 {
+            let k = bin(c[a], lo[a], scale[a]);
+            count[a][k] += 1;
+            boxes[a][k] = boxes[a][k].union(b);
         }
-        let mut right_cost = [0.0f32; BINS];
+    }
+    // Cost, axis, bin of the best split so far, with both sides' boxes.
+    let mut best: Option<(f32, usize, usize, Aabb, Aabb)> = None;
+    for a in (0..3).filter(|&a| scale[a] > 0.0) {
+        let mut right = [Aabb::empty(); BINS];
+        let mut right_n = [0u32; BINS];
         let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
-        for b in (1..BINS).rev() {
-            acc = acc.union(&boxes[b]);
-            acc_n += count[b];
-            right_cost[b] = if acc_n > 0 {
-                acc.half_area() * acc_n as f32
-            } else {
-                0.0
-            };
+        for k in (1..BINS).rev() {
+            acc = acc.union(&boxes[a][k]);
+            acc_n += count[a][k];
+            right[k] = acc;
+            right_n[k] = acc_n;
         }
         let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
-        for b in 0..BINS - 1 {
-            acc = acc.union(&boxes[b]);
-            acc_n += count[b];
-            if acc_n == 0 || acc_n as usize == prims.len() {
+        for k in 0..BINS - 1 {
+            acc = acc.union(&boxes[a][k]);
+            acc_n += count[a][k];
+            if acc_n == 0 || right_n[k + 1] == 0 {
                 continue;
             }
-            let cost = acc.half_area() * acc_n as f32 + right_cost[b + 1];
-            if best.is_none_or(|(c, ..)| cost < c) {
-                best = Some((cost, a, b, scale));
+            let cost =
+                acc.half_area() * acc_n as f32 + right[k + 1].half_area() * right_n[k + 1] as f32;
+            if best.as_ref().is_none_or(|(c, ..)| cost < *c) {
+                best = Some((cost, a, k, acc, right[k + 1]));
             }
         }
     }
-    let left_n = match best {
-        Some((_, a, b, scale)) => {
+    match best {
+        Some((_, a, k, left_box, right_box)) => {
             let mut i = 0;
-            for j in 0..prims.len() {
-                if bin(input.centers[prims[j] as usize][a], lo[a], scale) <= b {
+            for j in 0..n {
+                if bin(centre2(&prims.boxes[j])[a], lo[a], scale[a]) <= k {
                     prims.swap(i, j);
                     i += 1;
                 }
             }
-            i
+            (i, left_box, right_box)
         }
-        None => prims.len() / 2,
-    };
-    let left_n = left_n.clamp(1, prims.len() - 1);
-    (left_n, union(&prims[..left_n]), union(&prims[left_n..]))
+        // No axis separates the centroids: halves in the order given.
+        None => {
+            let mid = n / 2;
+            (mid, prims.union(0..mid), prims.union(mid..n))
+        }
+    }
 }
 
-#[inline]
+#[inline(always)]
 fn bin(c: f32, lo: f32, scale: f32) -> usize {
     (((c - lo) * scale) as usize).min(BINS - 1)
 }
@@ -209,7 +260,6 @@ fn bin(c: f32, lo: f32, scale: f32) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Vec3A;
 
     fn boxes(centres: impl IntoIterator<Item = Vec3A>, half: f32) -> Vec<Aabb> {
         centres
