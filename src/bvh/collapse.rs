@@ -1,13 +1,16 @@
-//! From obvhs's binary tree to raypick's 8-wide nodes and four-triangle leaf blocks.
+//! From a binary tree to raypick's 8-wide nodes and four-triangle leaf blocks.
 //!
-//! obvhs builds a binary tree (PLOC) with one primitive per leaf; this module turns it
-//! into [`WideNode`]s the way wide-BVH builders usually do: a node starts with the two
-//! children of a binary node and repeatedly opens its largest child (by surface area)
-//! until it has eight, and a subtree of at most [`LEAF_TRIANGLES`] triangles becomes a
-//! leaf, stored as one [`TriBlock`] the kernel tests in one go. Child boxes are the
-//! binary nodes' boxes, exact in f32 (no quantisation), so the wide tree is as tight
-//! as the binary one. Leaves start at a block boundary; lanes past a leaf's count are
-//! padding, with id [`PADDING`].
+//! obvhs (PLOC) or [`super::sah`] builds a binary tree with one primitive per leaf;
+//! this module turns it into [`WideNode`]s the way wide-BVH builders usually do: a
+//! node starts with the two children of a binary node and repeatedly opens its
+//! largest child (by surface area) until it has eight, and a subtree of at most
+//! [`LEAF_TRIANGLES`] triangles becomes a leaf, stored as one [`TriBlock`] (with the
+//! triangles' ids) the kernel tests in one go. A child that would make a bottom node
+//! (at most eight leaves) is kept whole while a larger one can be opened, so bottom
+//! nodes come out full rather than many nodes of two or three leaves. Child boxes
+//! are the binary nodes' boxes, exact in f32 (no quantisation), so the wide tree is
+//! as tight as the binary one. Leaves start at a block boundary; lanes past a leaf's
+//! count are padding, with id [`PADDING`].
 //!
 //! A tree primitive can stand for several triangles (triangles with identical boxes
 //! are built as one, see `group_identical` in the parent module); a leaf then holds
