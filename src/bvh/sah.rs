@@ -4,7 +4,7 @@
 //! Each node's primitives are binned by centroid along each axis (`BINS` bins);
 //! the split with the lowest surface-area cost is taken, and the primitives are
 //! partitioned in place. Leaves hold one primitive, like PLOC's. Below a depth
-//! of [`DEEP`] (centroids spaced so that every split is lopsided) nodes split at
+//! of `DEEP` (centroids spaced so that every split is lopsided) nodes split at
 //! the median instead, so the recursion stays shallow. Node slots are known in
 //! advance (a subtree over `n` primitives has `2n - 1` nodes), so the
 //! two halves of a split are built in parallel into disjoint parts of one array.
