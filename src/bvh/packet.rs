@@ -18,6 +18,14 @@ use crate::intersect::Kernel;
 /// Rays per packet.
 pub const PACKET: usize = 8;
 
+/// Whether two rays can share a walk: directions within about 6° (cosine at least
+/// 0.995) and origins the same or at most `near` apart. Packets use it with a
+/// fraction of the scene's size, `rays::order` with a fraction of a batch's extent.
+#[inline]
+pub fn alike(o0: glam::Vec3, d0: glam::Vec3, o1: glam::Vec3, d1: glam::Vec3, near: f32) -> bool {
+    d0.dot(d1) >= 0.995 && (o0 == o1 || o0.distance(o1) <= near)
+}
+
 /// A child waiting on the packet's stack: what it is, which rays entered its box,
 /// and the nearest of their entry distances.
 #[derive(Clone, Copy, Debug)]
@@ -62,9 +70,7 @@ impl Bvh {
         let size = (hi - lo).length();
         let r0 = &rays[0];
         rays.iter().all(|r| {
-            r.tmin >= 0.0
-                && r.direction.dot(r0.direction) >= 0.995
-                && (r.origin == r0.origin || r.origin.distance(r0.origin) <= 0.02 * size)
+            r.tmin >= 0.0 && alike(r.origin, r.direction, r0.origin, r0.direction, 0.02 * size)
         })
     }
 

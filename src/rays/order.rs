@@ -48,15 +48,9 @@ pub fn coherent(rays: &[Ray]) -> Vec<u32> {
     if rays.is_empty() {
         return Vec::new();
     }
-    // Bounds of the origins from a sample: a ray outside them goes to the edge
-    // cell, which changes only how well it is grouped.
-    let step = (rays.len() / 4096).max(1);
-    let (lo, hi) = rays
-        .iter()
-        .step_by(step)
-        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), r| {
-            (lo.min(r.origin), hi.max(r.origin))
-        });
+    // A ray outside the sampled bounds goes to the edge cell, which changes only
+    // how well it is grouped.
+    let (lo, hi) = origin_bounds(rays, 4096);
     let extent = hi - lo;
     // Per axis: origin → cell, zero for a flat (or infinite) extent.
     let scale = Vec3::select(
@@ -161,23 +155,31 @@ pub fn already_coherent(rays: &[Ray]) -> bool {
     if rays.len() < 2 {
         return true;
     }
-    let step = (rays.len() / 1024).max(1);
-    let (lo, hi) = rays
-        .iter()
-        .step_by(step)
-        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), r| {
-            (lo.min(r.origin), hi.max(r.origin))
-        });
+    let (lo, hi) = origin_bounds(rays, 1024);
     let near = 0.01 * (hi - lo).length();
     let (mut pairs, mut alike) = (0usize, 0usize);
-    for i in (0..rays.len() - 1).step_by(step) {
+    for i in (0..rays.len() - 1).step_by(sample_step(rays.len(), 1024)) {
         let (a, b) = (&rays[i], &rays[i + 1]);
         pairs += 1;
-        if a.direction.dot(b.direction) >= 0.995 && a.origin.distance(b.origin) <= near {
+        if crate::bvh::packet::alike(a.origin, a.direction, b.origin, b.direction, near) {
             alike += 1;
         }
     }
     2 * alike >= pairs
+}
+
+/// The stride that picks about `samples` of `n` items.
+fn sample_step(n: usize, samples: usize) -> usize {
+    (n / samples).max(1)
+}
+
+/// The bounds of the origins of about `samples` rays spread over `rays`.
+fn origin_bounds(rays: &[Ray], samples: usize) -> (Vec3, Vec3) {
+    rays.iter()
+        .step_by(sample_step(rays.len(), samples))
+        .fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), r| {
+            (lo.min(r.origin), hi.max(r.origin))
+        })
 }
 
 #[cfg(test)]
