@@ -174,7 +174,8 @@ pub trait ChildTest {
     /// The unsigned test for the rays of a packet whose bits are set in `rays`
     /// (`tmax[k]` already widened): for each child slot, the rays that enter it
     /// and the nearest of their entry distances (∞ when none). Returns the slots
-    /// some ray enters.
+    /// some ray enters. `one_octant` says that all `P` rays share an octant (so
+    /// the same near and far planes), which lets a path pick the planes once.
     ///
     /// # Safety
     /// The CPU must support the implementation's instruction set.
@@ -184,9 +185,11 @@ pub trait ChildTest {
         r: &[RayConsts; P],
         rays: u32,
         tmax: &[f32; P],
+        one_octant: bool,
         child_rays: &mut [u32; 8],
         child_near: &mut [f32; 8],
     ) -> u32 {
+        let _ = one_octant;
         let mut near = [0f32; 8];
         let mut union = 0;
         *child_rays = [0; 8];
@@ -271,11 +274,18 @@ impl ChildTest for Avx2 {
         r: &[RayConsts; P],
         rays: u32,
         tmax: &[f32; P],
+        one_octant: bool,
         child_rays: &mut [u32; 8],
         child_near: &mut [f32; 8],
     ) -> u32 {
         // SAFETY: as above.
-        unsafe { avx2_packet(node, r, rays, tmax, child_rays, child_near) }
+        unsafe {
+            if one_octant {
+                avx2_packet::<P, true>(node, r, rays, tmax, child_rays, child_near)
+            } else {
+                avx2_packet::<P, false>(node, r, rays, tmax, child_rays, child_near)
+            }
+        }
     }
 }
 
@@ -300,20 +310,42 @@ fn avx2_entry_exit<const SIGNED: bool>(
     r: &RayConsts,
     tmax: f32,
 ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    let (near, far) = avx2_near_far(rows, r);
+    avx2_slabs::<SIGNED>(&near, &far, r, tmax)
+}
+
+/// The rows of the planes `r` enters and leaves each axis by.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_near_far(
+    rows: &[std::arch::x86_64::__m256; 6],
+    r: &RayConsts,
+) -> ([std::arch::x86_64::__m256; 3], [std::arch::x86_64::__m256; 3]) {
+    (
+        std::array::from_fn(|a| rows[r.near_row[a]]),
+        std::array::from_fn(|a| rows[r.far_row[a]]),
+    )
+}
+
+/// [`avx2_entry_exit`] with the near and far plane rows already picked.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_slabs<const SIGNED: bool>(
+    near: &[std::arch::x86_64::__m256; 3],
+    far: &[std::arch::x86_64::__m256; 3],
+    r: &RayConsts,
+    tmax: f32,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
     use std::arch::x86_64::*;
     let inv_far = if SIGNED { r.inv } else { r.inv_far };
     let mut tn = [_mm256_setzero_ps(); 3];
     let mut tf = [_mm256_setzero_ps(); 3];
     for a in 0..3 {
         let oa = _mm256_set1_ps(r.o[a]);
-        tn[a] = _mm256_mul_ps(
-            _mm256_sub_ps(rows[r.near_row[a]], oa),
-            _mm256_set1_ps(r.inv[a]),
-        );
-        tf[a] = _mm256_mul_ps(
-            _mm256_sub_ps(rows[r.far_row[a]], oa),
-            _mm256_set1_ps(inv_far[a]),
-        );
+        tn[a] = _mm256_mul_ps(_mm256_sub_ps(near[a], oa), _mm256_set1_ps(r.inv[a]));
+        tf[a] = _mm256_mul_ps(_mm256_sub_ps(far[a], oa), _mm256_set1_ps(inv_far[a]));
     }
     let tmin = _mm256_set1_ps(r.tmin);
     let tmax = _mm256_set1_ps(tmax);
@@ -345,7 +377,7 @@ fn avx2_entry_exit<const SIGNED: bool>(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
-fn avx2_packet<const P: usize>(
+fn avx2_packet<const P: usize, const ONE_OCTANT: bool>(
     node: &WideNode,
     r: &[RayConsts; P],
     rays: u32,
@@ -355,6 +387,8 @@ fn avx2_packet<const P: usize>(
 ) -> u32 {
     use std::arch::x86_64::*;
     let rows = avx2_rows(node);
+    // One octant: every ray enters and leaves by the same planes, picked once.
+    let shared = avx2_near_far(&rows, &r[0]);
     let inf = _mm256_set1_ps(f32::INFINITY);
     let mut cn = inf;
     let mut cr = _mm256_setzero_si256();
@@ -362,7 +396,11 @@ fn avx2_packet<const P: usize>(
     while m != 0 {
         let k = m.trailing_zeros() as usize;
         m &= m - 1;
-        let (n, f) = avx2_entry_exit::<false>(&rows, &r[k], tmax[k]);
+        let (n, f) = if ONE_OCTANT {
+            avx2_slabs::<false>(&shared.0, &shared.1, &r[k], tmax[k])
+        } else {
+            avx2_entry_exit::<false>(&rows, &r[k], tmax[k])
+        };
         let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(n, f);
         cn = _mm256_min_ps(_mm256_blendv_ps(inf, n, hit), cn);
         cr = _mm256_or_si256(

@@ -148,6 +148,7 @@ impl Bvh {
         // Rays still walking (`any` drops a ray at its first hit).
         let mut active: u32 = (1 << PACKET) - 1;
         let sign = rc[0].sign;
+        let one_octant = rc.iter().all(|r| r.sign == sign);
         let mut stack: Stack<Entry> = Stack::new();
         let mut cur = Entry {
             child: 0,
@@ -167,6 +168,7 @@ impl Bvh {
                         &rc,
                         cur.rays,
                         &limit,
+                        one_octant,
                         &mut child_rays,
                         &mut child_near,
                     )
