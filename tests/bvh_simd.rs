@@ -200,6 +200,9 @@ fn camera_packets_match_brute_force() {
         (Vec3::new(0.5, 0.5, -2.0), true),
         // Axis-aligned orthographic rays: zero direction components.
         (Vec3::new(0.5, 3.0, 0.5), true),
+        // The x direction changes sign inside a packet (pixels 24..32 of a row):
+        // packets that mix octants, which pick their planes per ray.
+        (Vec3::new(0.53, 0.6, 2.5), false),
     ] {
         let mut r = camera_rays(48, eye, ortho);
         // Some rays with a finite tmax, and one group mixing tmin signs.
@@ -220,6 +223,18 @@ fn camera_packets_match_brute_force() {
             packets * 10 >= r.len() / PACKET * 9,
             "mostly packets: {packets}"
         );
+        if eye.x == 0.53 {
+            let octant = |d: Vec3| d.to_array().map(|c| (1.0 / c).is_sign_negative());
+            let mixed = r
+                .chunks(PACKET)
+                .filter(|g| bvh.coherent((*g).try_into().unwrap()))
+                .filter(|g| {
+                    g.iter()
+                        .any(|ray| octant(ray.direction) != octant(g[0].direction))
+                })
+                .count();
+            assert!(mixed >= 40, "packets mixing octants: {mixed}");
+        }
         let mut out = vec![None; r.len()];
         for &p in &paths() {
             assert!(bvh.set_simd_path(p));

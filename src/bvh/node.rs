@@ -86,9 +86,11 @@ pub struct RayConsts {
     /// `inv · FAR_SCALE`: far distances computed with it are never below the exact
     /// ones when they are not negative (Ize 2013).
     pub inv_far: [f32; 3],
-    /// Per axis, the plane row (in [`WideNode::planes`]) the ray enters and leaves by.
-    pub near_row: [usize; 3],
-    pub far_row: [usize; 3],
+    /// Per axis, the plane row (in [`WideNode::planes`]) the ray enters and leaves by;
+    /// always below 6 (only [`RayConsts::new`] sets them), which the AVX2 path's
+    /// unchecked row loads rely on.
+    near_row: [usize; 3],
+    far_row: [usize; 3],
     pub tmin: f32,
     /// Per axis, -1 where the ray goes towards -∞ (negative inverse), else 1.
     pub sign: [f32; 3],
@@ -289,16 +291,6 @@ impl ChildTest for Avx2 {
     }
 }
 
-/// The six plane rows of `node`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-fn avx2_rows(node: &WideNode) -> [std::arch::x86_64::__m256; 6] {
-    use std::arch::x86_64::*;
-    // SAFETY: each row is 8 f32s inside `node`; unaligned loads read exactly those.
-    std::array::from_fn(|k| unsafe { _mm256_loadu_ps(node.planes[k].as_ptr()) })
-}
-
 /// One ray's entry and exit distances for all eight children (see [`ChildTest`]):
 /// the AVX2 form of [`Scalar`]'s arithmetic, shared by the single-ray and the
 /// packet test.
@@ -306,25 +298,33 @@ fn avx2_rows(node: &WideNode) -> [std::arch::x86_64::__m256; 6] {
 #[target_feature(enable = "avx2")]
 #[inline]
 fn avx2_entry_exit<const SIGNED: bool>(
-    rows: &[std::arch::x86_64::__m256; 6],
+    node: &WideNode,
     r: &RayConsts,
     tmax: f32,
 ) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
-    let (near, far) = avx2_near_far(rows, r);
+    let (near, far) = avx2_near_far(node, r);
     avx2_slabs::<SIGNED>(&near, &far, r, tmax)
 }
 
-/// The rows of the planes `r` enters and leaves each axis by.
+/// The rows of `node`'s planes that `r` enters and leaves each axis by, loaded
+/// straight from the node.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[inline]
 fn avx2_near_far(
-    rows: &[std::arch::x86_64::__m256; 6],
+    node: &WideNode,
     r: &RayConsts,
-) -> ([std::arch::x86_64::__m256; 3], [std::arch::x86_64::__m256; 3]) {
+) -> (
+    [std::arch::x86_64::__m256; 3],
+    [std::arch::x86_64::__m256; 3],
+) {
+    use std::arch::x86_64::*;
+    // SAFETY: rows are below 6 (`RayConsts::new`), so each load reads one row of 8
+    // f32s inside `node`.
+    let row = |k: usize| unsafe { _mm256_loadu_ps(node.planes.get_unchecked(k).as_ptr()) };
     (
-        std::array::from_fn(|a| rows[r.near_row[a]]),
-        std::array::from_fn(|a| rows[r.far_row[a]]),
+        std::array::from_fn(|a| row(r.near_row[a])),
+        std::array::from_fn(|a| row(r.far_row[a])),
     )
 }
 
@@ -386,9 +386,8 @@ fn avx2_packet<const P: usize, const ONE_OCTANT: bool>(
     child_near: &mut [f32; 8],
 ) -> u32 {
     use std::arch::x86_64::*;
-    let rows = avx2_rows(node);
     // One octant: every ray enters and leaves by the same planes, picked once.
-    let shared = avx2_near_far(&rows, &r[0]);
+    let shared = avx2_near_far(node, &r[0]);
     let inf = _mm256_set1_ps(f32::INFINITY);
     let mut cn = inf;
     let mut cr = _mm256_setzero_si256();
@@ -399,7 +398,7 @@ fn avx2_packet<const P: usize, const ONE_OCTANT: bool>(
         let (n, f) = if ONE_OCTANT {
             avx2_slabs::<false>(&shared.0, &shared.1, &r[k], tmax[k])
         } else {
-            avx2_entry_exit::<false>(&rows, &r[k], tmax[k])
+            avx2_entry_exit::<false>(node, &r[k], tmax[k])
         };
         let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(n, f);
         cn = _mm256_min_ps(_mm256_blendv_ps(inf, n, hit), cn);
@@ -429,7 +428,7 @@ fn avx2_test<const SIGNED: bool>(
     near: &mut [f32; 8],
 ) -> u32 {
     use std::arch::x86_64::*;
-    let (n, f) = avx2_entry_exit::<SIGNED>(&avx2_rows(node), r, tmax);
+    let (n, f) = avx2_entry_exit::<SIGNED>(node, r, tmax);
     // SAFETY: `near` is 8 f32s; the unaligned store writes exactly those.
     unsafe { _mm256_storeu_ps(near.as_mut_ptr(), n) };
     let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(n, f)) as u32;
