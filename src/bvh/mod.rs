@@ -100,9 +100,13 @@ const PREFETCH: bool = true;
 #[inline(always)]
 fn prefetch_child(bvh: &Bvh, child: u32, leaf: bool) {
     if leaf {
-        prefetch::<TriBlock>(bvh.blocks.as_ptr().wrapping_add(child as usize));
+        prefetch::<TriBlock, { lines::<TriBlock>() }>(
+            bvh.blocks.as_ptr().wrapping_add(child as usize),
+        );
     } else {
-        prefetch::<WideNode>(bvh.nodes.as_ptr().wrapping_add(child as usize));
+        prefetch::<WideNode, { lines::<WideNode>() }>(
+            bvh.nodes.as_ptr().wrapping_add(child as usize),
+        );
     }
 }
 
@@ -754,28 +758,34 @@ struct Entry {
     dist: f32,
 }
 
-/// Hints that the `T` at `p` will be read soon: every cache line it touches. Never
-/// faults: a prefetch of any address is harmless.
+/// Hints that the `T` at `p` will be read soon: the `LINES` cache lines from the
+/// one `p` is in (a `WideNode` is four lines from its aligned start; a `TriBlock`,
+/// 160 bytes at a multiple of 32, three). Never faults: a prefetch of any address
+/// is harmless.
 #[inline(always)]
-fn prefetch<T>(p: *const T) {
+fn prefetch<T, const LINES: usize>(p: *const T) {
     #[cfg(target_arch = "x86_64")]
     {
         let first = p as usize & !63;
-        let last = (p as usize).wrapping_add(size_of::<T>() - 1) & !63;
-        let mut line = first;
-        while line <= last {
+        for k in 0..LINES {
             // SAFETY: prefetch instructions do not access memory architecturally
             // and cannot fault; SSE is part of the x86-64 baseline.
             unsafe {
                 std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                    line as *const i8,
+                    first.wrapping_add(64 * k) as *const i8,
                 )
             };
-            line += 64;
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;
+}
+
+/// Cache lines a `T` at an address aligned to `align_of::<T>()` can span.
+const fn lines<T>() -> usize {
+    let (size, align) = (size_of::<T>(), align_of::<T>());
+    let slack = if align >= 64 { 0 } else { 64 - align };
+    (size + slack).div_ceil(64)
 }
 
 /// What the traversal stacks hold: a copyable entry with a sort key (an entry
@@ -1019,6 +1029,17 @@ mod tests {
             child: i,
             count: 0,
             dist: d,
+        }
+    }
+
+    #[test]
+    fn prefetches_cover_nodes_and_blocks() {
+        assert_eq!(lines::<WideNode>(), 4);
+        assert_eq!(lines::<TriBlock>(), 3);
+        // Any 32-byte aligned 160-byte block ends within three lines of its start.
+        for offset in (0..64).step_by(align_of::<TriBlock>()) {
+            let last = (offset + size_of::<TriBlock>() - 1) / 64;
+            assert!(last < lines::<TriBlock>(), "offset {offset}");
         }
     }
 

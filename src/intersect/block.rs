@@ -14,9 +14,10 @@ use glam::Vec3;
 /// Vertices of up to four triangles, `v[vertex][axis][lane]`, and their ids. Unused
 /// lanes are zero and are never tested (callers pass a lane mask). The ids sit in
 /// the block, after the vertices, so a hit's id is in a cache line the test has
-/// just read.
+/// just read. Aligned to 32 bytes (160 is a multiple of 32), so every block of an
+/// array spans exactly three cache lines.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C, align(16))]
+#[repr(C, align(32))]
 pub struct TriBlock {
     pub v: [[[f32; 4]; 3]; 3],
     /// The caller's id of each lane's triangle.
