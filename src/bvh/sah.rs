@@ -9,6 +9,7 @@
 //! advance (a subtree over `n` primitives has `2n - 1` nodes), so the
 //! two halves of a split are built in parallel into disjoint parts of one array.
 
+use super::collapse::LEAF_TRIANGLES;
 use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::Bvh2;
@@ -39,8 +40,14 @@ fn build_with(aabbs: &[Aabb], deep: u32) -> Bvh2 {
     };
     let mut nodes = vec![Bvh2Node::new(Aabb::empty(), 0, 0); 2 * n - 1];
     let bounds = aabbs.iter().fold(Aabb::empty(), |a, b| a.union(b));
+    let centres = prims.view().centres();
     let (root, below) = nodes.split_at_mut(1);
-    subtree(deep, prims.view(), 0, 0, bounds, &mut root[0], below, 1);
+    let root_prims = Part {
+        prims: prims.view(),
+        bounds,
+        centres,
+    };
+    subtree(deep, root_prims, 0, 0, &mut root[0], below, 1);
     Bvh2 {
         nodes,
         primitive_indices: prims.ids,
@@ -91,6 +98,54 @@ impl<'a> View<'a> {
             .iter()
             .fold(Aabb::empty(), |acc, b| acc.union(b))
     }
+
+    /// The bounds of the (doubled) centres.
+    fn centres(&self) -> Centres {
+        self.boxes
+            .iter()
+            .fold(Centres::EMPTY, |acc, b| acc.grow(centre2(b)))
+    }
+
+    /// Splits at `k` into two parts, with their boxes and centre bounds.
+    fn halves(self, k: usize) -> (Part<'a>, Part<'a>) {
+        let (l, r) = self.split_at(k);
+        let part = |prims: View<'a>| Part {
+            bounds: prims.union(0..prims.len()),
+            centres: prims.centres(),
+            prims,
+        };
+        (part(l), part(r))
+    }
+}
+
+/// Bounds of primitive centres (doubled, see [`centre2`]).
+#[derive(Clone, Copy)]
+struct Centres {
+    lo: Vec3A,
+    hi: Vec3A,
+}
+
+impl Centres {
+    const EMPTY: Centres = Centres {
+        lo: Vec3A::INFINITY,
+        hi: Vec3A::NEG_INFINITY,
+    };
+
+    #[inline(always)]
+    fn grow(self, c: Vec3A) -> Centres {
+        Centres {
+            lo: self.lo.min(c),
+            hi: self.hi.max(c),
+        }
+    }
+}
+
+/// A node's primitives with their box and centre bounds (computed where the
+/// parent partitioned them, so no extra pass is needed).
+struct Part<'a> {
+    prims: View<'a>,
+    bounds: Aabb,
+    centres: Centres,
 }
 
 /// Twice a box's centre (the factor cancels in every use).
@@ -99,40 +154,37 @@ fn centre2(b: &Aabb) -> Vec3A {
     b.min + b.max
 }
 
-/// Builds the subtree over `prims` (at `first` in the final primitive order, at
-/// `depth`; median splits from depth `deep`) with box `bounds`: its root into `me`,
-/// its other nodes into `below`, which starts at node index `below_at`.
-#[allow(clippy::too_many_arguments)]
+/// Builds the subtree over `part` (at `first` in the final primitive order, at
+/// `depth`; median splits from depth `deep`): its root into `me`, its other nodes
+/// into `below`, which starts at node index `below_at`.
 fn subtree(
     deep: u32,
-    mut prims: View,
+    part: Part,
     first: u32,
     depth: u32,
-    bounds: Aabb,
     me: &mut Bvh2Node,
     below: &mut [Bvh2Node],
     below_at: u32,
 ) {
-    let n = prims.len();
+    let n = part.prims.len();
     if n == 1 {
-        *me = Bvh2Node::new(bounds, 1, first);
+        *me = Bvh2Node::new(part.bounds, 1, first);
         return;
     }
-    let (left_n, left_box, right_box) = split(&mut prims, depth >= deep);
-    *me = Bvh2Node::new(bounds, 0, below_at);
+    *me = Bvh2Node::new(part.bounds, 0, below_at);
+    let (left_part, right_part) = split(part, depth >= deep);
+    let left_n = left_part.prims.len();
     let (pair, rest) = below.split_at_mut(2);
     let (left_below, right_below) = rest.split_at_mut(2 * (left_n - 1));
     let (left_me, right_me) = pair.split_at_mut(1);
-    let (left_prims, right_prims) = prims.split_at(left_n);
     let left_at = below_at + 2;
     let right_at = left_at + 2 * (left_n as u32 - 1);
     let left = || {
         subtree(
             deep,
-            left_prims,
+            left_part,
             first,
             depth + 1,
-            left_box,
             &mut left_me[0],
             left_below,
             left_at,
@@ -141,10 +193,9 @@ fn subtree(
     let right = || {
         subtree(
             deep,
-            right_prims,
+            right_part,
             first + left_n as u32,
             depth + 1,
-            right_box,
             &mut right_me[0],
             right_below,
             right_at,
@@ -158,19 +209,21 @@ fn subtree(
     }
 }
 
-/// Partitions `prims` by the cheapest binned split (or, if `median`, at the
-/// centroid median of the widest axis); returns the left count (at least 1, less
-/// than `prims.len()`) and both boxes.
-fn split(prims: &mut View, median: bool) -> (usize, Aabb, Aabb) {
+/// Partitions a part of at least two primitives by the cheapest binned split (or,
+/// if `median`, at the centroid median of the widest axis; with at most
+/// [`LEAF_TRIANGLES`] primitives, in halves: `collapse` makes them one leaf
+/// whatever their tree, unless they stand for grouped triangles) into two
+/// non-empty parts.
+fn split(part: Part, median: bool) -> (Part, Part) {
+    let Part {
+        mut prims,
+        centres: Centres { lo, hi },
+        ..
+    } = part;
     let n = prims.len();
-    let (lo, hi) =
-        prims
-            .boxes
-            .iter()
-            .fold((Vec3A::INFINITY, Vec3A::NEG_INFINITY), |(lo, hi), b| {
-                let c = centre2(b);
-                (lo.min(c), hi.max(c))
-            });
+    if n <= LEAF_TRIANGLES as usize {
+        return prims.halves(n / 2);
+    }
     if median {
         let axis = (hi - lo).max_position();
         let mid = n / 2;
@@ -185,7 +238,7 @@ fn split(prims: &mut View, median: bool) -> (usize, Aabb, Aabb) {
         let ids: Vec<u32> = order.iter().map(|&i| prims.ids[i as usize]).collect();
         prims.boxes.copy_from_slice(&boxes);
         prims.ids.copy_from_slice(&ids);
-        return (mid, prims.union(0..mid), prims.union(mid..n));
+        return prims.halves(mid);
     }
     // Per axis: bin scale (0 for an axis with no extent), counts and boxes; one
     // pass over the primitives fills all three.
@@ -199,12 +252,12 @@ fn split(prims: &mut View, median: bool) -> (usize, Aabb, Aabb) {
     });
     let mut count = [[0u32; BINS]; 3];
     let mut boxes = [[Aabb::empty(); BINS]; 3];
+    let scale = Vec3A::from_array(scale);
     for b in prims.boxes.iter() {
-        let c = centre2(b);
+        let k = bins(centre2(b), lo, scale);
         for a in 0..3 {
-            let k = bin(c[a], lo[a], scale[a]);
-            count[a][k] += 1;
-            boxes[a][k] = boxes[a][k].union(b);
+            count[a][k[a]] += 1;
+            boxes[a][k[a]] = boxes[a][k[a]].union(b);
         }
     }
     // Cost, axis, bin of the best split so far, with both sides' boxes.
@@ -235,26 +288,58 @@ fn split(prims: &mut View, median: bool) -> (usize, Aabb, Aabb) {
     }
     match best {
         Some((_, a, k, left_box, right_box)) => {
+            // The sides' centre bounds are gathered on the way.
+            let (mut left_c, mut right_c) = (Centres::EMPTY, Centres::EMPTY);
             let mut i = 0;
             for j in 0..n {
-                if bin(centre2(&prims.boxes[j])[a], lo[a], scale[a]) <= k {
+                let c = centre2(&prims.boxes[j]);
+                if bins(c, lo, scale)[a] <= k {
                     prims.swap(i, j);
                     i += 1;
+                    left_c = left_c.grow(c);
+                } else {
+                    right_c = right_c.grow(c);
                 }
             }
-            (i, left_box, right_box)
+            let (l, r) = prims.split_at(i);
+            (
+                Part {
+                    prims: l,
+                    bounds: left_box,
+                    centres: left_c,
+                },
+                Part {
+                    prims: r,
+                    bounds: right_box,
+                    centres: right_c,
+                },
+            )
         }
         // No axis separates the centroids: halves in the order given.
-        None => {
-            let mid = n / 2;
-            (mid, prims.union(0..mid), prims.union(mid..n))
-        }
+        None => prims.halves(n / 2),
     }
 }
 
+/// The bin of a (doubled) centre `c` on each axis: `(c - lo) · scale`, at most
+/// `BINS - 1`, truncated. The value is never negative or NaN (`c >= lo`, and
+/// `scale` is finite and not negative), so on x86-64 one truncating conversion of
+/// all three lanes does what `as` does with its range checks; the integer clamp
+/// keeps even a NaN centre (which the conversion makes `i32::MIN`) inside the bins.
 #[inline(always)]
-fn bin(c: f32, lo: f32, scale: f32) -> usize {
-    (((c - lo) * scale) as usize).min(BINS - 1)
+fn bins(c: Vec3A, lo: Vec3A, scale: Vec3A) -> [usize; 3] {
+    let t = ((c - lo) * scale).min(Vec3A::splat((BINS - 1) as f32));
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        let k = unsafe { _mm_cvttps_epi32(t.into()) };
+        let mut out = [0i32; 4];
+        // SAFETY: four i32s into a four-i32 array.
+        unsafe { _mm_storeu_si128(out.as_mut_ptr() as *mut __m128i, k) };
+        [0, 1, 2].map(|a| (out[a] as u32 as usize).min(BINS - 1))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    t.to_array().map(|x| x as usize)
 }
 
 #[cfg(test)]
