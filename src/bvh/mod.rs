@@ -784,7 +784,7 @@ fn prefetch<T, const LINES: usize>(p: *const T) {
 /// Cache lines a `T` at an address aligned to `align_of::<T>()` can span.
 const fn lines<T>() -> usize {
     let (size, align) = (size_of::<T>(), align_of::<T>());
-    let slack = if align >= 64 { 0 } else { 64 - align };
+    let slack = 64_usize.saturating_sub(align);
     (size + slack).div_ceil(64)
 }
 
