@@ -69,9 +69,13 @@ L.append("Mrays/s, higher is better. Target: raypick ≥ 1.0× Embree. raypick t
          "as `cast` does: an incoherent batch is first sorted by a coarse cell of origin and "
          "direction (the sort is inside the timed trace; answers come back in input order), "
          "groups of four walk the tree in lockstep, and coherent groups of eight "
-         "(camera rays) trace as one packet; Embree answers one ray per call, in file order.\n")
-L.append("| scene | rays | query | triangles | raypick Mrays/s | Embree Mrays/s | raypick / Embree |")
-L.append("|---|---|---|---|---|---|---|")
+         "(camera rays) trace as one packet; Embree answers one ray per call, in file order. "
+         "raypick's ratio column is for its SAH tree (`--build high`), the kind of tree "
+         "Embree builds by default (its build times are compared below); the last column is "
+         "the tree `--build auto` picks for this many rays (`fastest`: fewer rays than four "
+         "times the triangles), whose build is quicker still.\n")
+L.append("| scene | rays | query | triangles | raypick Mrays/s | Embree Mrays/s | raypick / Embree | raypick, `auto` tree |")
+L.append("|---|---|---|---|---|---|---|---|")
 cases = []
 for r in rows:
     if r["tag"].startswith("bench|"):
@@ -84,8 +88,11 @@ for name, q in cases:
     tris = vals(f"bench|{name}|{q}|raypick", "triangles")
     nr = vals(f"bench|{name}|{q}|raypick", "rays")
     scene, kind = name.split(" ")
+    au = vals(f"bench|{name}|{q}|raypick-auto", "mrays_per_s")
+    aq = vals(f"bench|{name}|{q}|raypick-auto", "build")
     L.append(f"| {scene} | {nr[0] if nr else '?'} {kind} | {q} | {tris[0] if tris else '?'} | "
-             f"{fmt(rp, 2)} | {fmt(em, 2)} | {ratio(med(rp), med(em))} |")
+             f"{fmt(rp, 2)} | {fmt(em, 2)} | {ratio(med(rp), med(em))} | "
+             f"{fmt(au, 2)} ({aq[0] if aq else '?'}, {ratio(med(au), med(em))}) |")
 L.append("")
 
 if sel("simd|avx2"):
@@ -96,19 +103,22 @@ if sel("simd|avx2"):
 
 # ---- build
 L.append("## BVH build time\n")
-L.append("Seconds, lower is better. raypick: obvhs PLOC binary build + raypick's collapse "
+L.append("Seconds, lower is better. raypick: the binary build (raypick's binned SAH for "
+         "`high`, obvhs PLOC for `fastest`) + raypick's collapse "
          "into 8-wide nodes and 4-triangle leaf blocks (`build_s`); Embree: the lazy BVH build embreex does on the first query, "
          "timed on one ray (embreex's scene and mesh set-up, which copies the arrays, is "
          "not counted). Target: ≤ 1.5× Embree.\n")
-L.append("| scene | raypick build (quality chosen by `auto` for the bench rays) | Embree build | ratio |")
-L.append("|---|---|---|---|")
+L.append("| scene | raypick `high` (the ratio rows above) | ratio | raypick `auto` for the bench rays | ratio | Embree build |")
+L.append("|---|---|---|---|---|---|")
+def builds(name, who):
+    return vals(f"bench|{name}|closest|{who}", "build_s") + vals(f"bench|{name}|any|{who}", "build_s")
 for name, q in cases:
     if q != "closest":
         continue
-    rb = vals(f"bench|{name}|closest|raypick", "build_s") + vals(f"bench|{name}|any|raypick", "build_s")
-    eb = vals(f"bench|{name}|closest|embree", "build_s") + vals(f"bench|{name}|any|embree", "build_s")
-    qual = vals(f"bench|{name}|closest|raypick", "build")
-    L.append(f"| {name} | {fmt(rb)} ({qual[0] if qual else '?'}) | {fmt(eb)} | {ratio(med(rb), med(eb))} |")
+    rb, ab, eb = builds(name, "raypick"), builds(name, "raypick-auto"), builds(name, "embree")
+    qual = vals(f"bench|{name}|closest|raypick-auto", "build")
+    L.append(f"| {name} | {fmt(rb)} | {ratio(med(rb), med(eb))} | {fmt(ab)} ({qual[0] if qual else '?'}) | "
+             f"{ratio(med(ab), med(eb))} | {fmt(eb)} |")
 L.append("")
 btags = sorted({r["tag"] for r in rows if r["tag"].startswith("build|")})
 if btags:

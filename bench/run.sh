@@ -99,9 +99,13 @@ for c in "${CASES[@]}"; do
   IFS='|' read -r name mesh rays <<< "$c"
   for q in closest any; do
     for round in $(seq "$ROUNDS"); do
+      # The SAH tree (`--build high`), the class of tree Embree builds by default;
+      # and the tree `auto` picks for this many rays (`fastest` here).
       log "$name $q round $round: raypick"
-      line=$("$R" bench "$mesh" --rays "$rays" --query $q --repeat "$REPEAT" -q | tail -n 1)
+      line=$("$R" bench "$mesh" --rays "$rays" --query $q --build high --repeat "$REPEAT" -q | tail -n 1)
       emit "bench|$name|$q|raypick" "$line"
+      line=$("$R" bench "$mesh" --rays "$rays" --query $q --repeat "$REPEAT" -q | tail -n 1)
+      emit "bench|$name|$q|raypick-auto" "$line"
       if [ -n "$PY" ]; then
         log "$name $q round $round: embree"
         line=$("$PY" "$ROOT/bench/embree_bench.py" "$mesh" "$rays" $q "$REPEAT" 2 | tail -n 1)
@@ -121,7 +125,7 @@ done
 
 # ---- build time by quality (1.3M sphere) and a pick ---------------------------
 for round in $(seq "$ROUNDS"); do
-  for b in fastest fast medium; do
+  for b in fastest fast medium high; do
     line=$("$R" bench "sphere$SPHERE_BIG.obj" --rays pick.csv --build $b --repeat 1 -q | tail -n 1)
     emit "build|sphere$SPHERE_BIG|$b" "$line"
   done

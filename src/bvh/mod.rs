@@ -51,24 +51,24 @@ pub enum BuildQuality {
     Fast,
     /// PLOC plus more reinsertion.
     Medium,
-    /// Top-down binned SAH ([`sah`]): 1.7× the build time of `fastest`,
-    /// 5-10% faster tracing of incoherent rays (bench/notes.md).
+    /// Top-down binned SAH ([`sah`]): 1.15-1.25× the build time of `fastest`,
+    /// 5-15% faster tracing (bench/notes.md).
     High,
 }
 
 impl BuildQuality {
     /// Resolves `Auto` for an expected number of rays and triangles.
     pub fn resolve(self, rays: Option<u64>, triangles: usize) -> BuildQuality {
-        // Measured (BENCHMARKS.md, bench/run.sh): on the benchmark scenes the
-        // `fastest` tree traces within a few percent of `fast` (camera and random
-        // rays, spheres, terrain, soup) and builds 15-30% sooner, so it wins unless
-        // the rays outnumber the triangles several times; without a ray count (a
-        // pipe) `fast` is the safe middle.
+        // Measured (bench/notes.md): on the benchmark scenes `high` (SAH) traces
+        // 5-15% faster than `fastest` and builds 15-25% later (about 0.1 s per
+        // million triangles on two cores), and beats `fast` on both; so `fastest`
+        // wins unless the rays outnumber the triangles several times, and without
+        // a ray count (a pipe) `high` bounds the loss either way.
         match (self, rays) {
             (BuildQuality::Auto, Some(n)) if n < (triangles as u64).saturating_mul(4) => {
                 BuildQuality::Fastest
             }
-            (BuildQuality::Auto, _) => BuildQuality::Fast,
+            (BuildQuality::Auto, _) => BuildQuality::High,
             (q, _) => q,
         }
     }
@@ -84,10 +84,11 @@ impl BuildQuality {
                 collapse_traversal_cost: 3.0,
                 ..P::fastest_build()
             },
-            BuildQuality::Fast | BuildQuality::Auto => P::fast_build(),
+            BuildQuality::Fast => P::fast_build(),
             BuildQuality::Medium => P::medium_build(),
-            // Built by `sah`, not PLOC; these parameters are unused.
-            BuildQuality::High => P::medium_build(),
+            // Built by `sah`, not PLOC (and `Auto` is resolved before); these
+            // parameters are unused.
+            BuildQuality::High | BuildQuality::Auto => P::medium_build(),
         }
     }
 }
@@ -157,7 +158,8 @@ impl Bvh {
             })
             .collect();
         let (aabbs, members) = group_identical(&ids, boxes);
-        let params = quality.resolve(None, ids.len()).params();
+        let quality = quality.resolve(None, ids.len());
+        let params = quality.params();
         let bvh2 = std::thread::scope(|s| {
             std::thread::Builder::new()
                 .name("raypick-build".into())

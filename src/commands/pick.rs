@@ -31,9 +31,11 @@ pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
         crate::note!("raypick: camera: {}", camera.as_flags());
     }
     let pixels = flag_pixels(&args.pixel, &camera)?;
+    // Pixels given as flags are a known, small amount of work; from stdin, unknown.
+    let count = pixels.as_ref().map(|p| p.len() as u64);
     let mut source = PixelSource::new(camera, defaults, pixels);
     let t = Instant::now();
-    let quality = q.build.resolve(None, scene.triangles.len());
+    let quality = q.build.resolve(count, scene.triangles.len());
     let bvh = Bvh::build(&scene, quality);
     times.build = t.elapsed().as_secs_f64();
     let mut out = Output::open(q.output.as_deref())?;
