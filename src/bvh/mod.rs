@@ -93,7 +93,8 @@ impl BuildQuality {
     }
 }
 
-/// How many rays [`Bvh::closest_many`] and [`Bvh::any_many`] walk in lockstep.
+/// How many rays [`Bvh::closest_many`] and [`Bvh::any_many`] walk in lockstep
+/// (a lane takes the next ray when its ray is done).
 pub const LANES: usize = 4;
 const PREFETCH: bool = true;
 
@@ -401,7 +402,8 @@ impl Bvh {
     }
 
     /// `any` (`ANY`) or closest hits of `rays` into `out`: coherent groups of eight
-    /// as packets (for `any` also of one octant), the rest [`LANES`] at a time.
+    /// as packets (for `any` also of one octant), the runs of other rays streamed
+    /// through [`LANES`] walkers ([`Bvh::stream`]).
     fn many<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
@@ -410,10 +412,10 @@ impl Bvh {
         out: &mut [Option<Hit>],
     ) {
         assert_eq!(rays.len(), out.len());
-        for (rs, os) in rays
-            .chunks(packet::PACKET)
-            .zip(out.chunks_mut(packet::PACKET))
-        {
+        // `run..at`: rays since the last packet, not yet traced.
+        let (mut run, mut at) = (0, 0);
+        for rs in rays.chunks(packet::PACKET) {
+            let end = at + rs.len();
             if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs)
                 && if ANY {
                     self.coherent_octant(rs)
@@ -421,91 +423,134 @@ impl Bvh {
                     self.coherent(rs)
                 }
             {
-                self.packet::<K, ANY>(kernel, rs, accept, os);
-                continue;
+                self.stream::<K, ANY>(kernel, &rays[run..at], accept, &mut out[run..at]);
+                self.packet::<K, ANY>(kernel, rs, accept, &mut out[at..end]);
+                run = end;
             }
-            for (rs, os) in rs.chunks(LANES).zip(os.chunks_mut(LANES)) {
-                self.in_lockstep::<K, ANY>(kernel, rs, accept, os);
-            }
+            at = end;
         }
+        self.stream::<K, ANY>(kernel, &rays[run..], accept, &mut out[run..]);
     }
 
-    /// Up to [`LANES`] rays: in lockstep when they form a group ([`Bvh::lockstep`]),
-    /// else one at a time.
-    fn in_lockstep<K: Kernel, const ANY: bool>(
+    /// `any` (`ANY`) or closest hits of `rays` into `out`, [`LANES`] walks at a
+    /// time in lockstep ([`Bvh::walk_stream`]). Dispatches to the child test of
+    /// [`Bvh::simd_path`].
+    fn stream<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rs: &[TraceRay],
+        rays: &[TraceRay],
         accept: &impl Fn(u32) -> bool,
-        os: &mut [Option<Hit>],
+        out: &mut [Option<Hit>],
     ) {
-        let Some(rs) = self.lockstep(rs) else {
-            for (r, o) in rs.iter().zip(os.iter_mut()) {
-                *o = self.one::<K, ANY>(kernel, r, accept);
-            }
+        if self.nodes.is_empty() {
+            out.fill(None);
             return;
-        };
-        let p: [K::Prepared; LANES] =
-            std::array::from_fn(|k| kernel.prepare(rs[k].origin, rs[k].direction));
-        let mut hits: [Option<Hit>; LANES] = [None; LANES];
-        let mut tmax: [f32; LANES] = std::array::from_fn(|k| rs[k].tmax);
-        self.traverse_n::<ANY>(rs, &mut tmax, |k, first, count, tmax| {
-            let hit = &mut hits[k];
-            self.leaf_visit::<K, ANY>(&p[k], first, count, rs[k].tmin, tmax, accept, hit)
-        });
-        os.copy_from_slice(&hits);
-    }
-
-    /// `rays` as a full group that can walk in lockstep: [`LANES`] of them, a
-    /// non-empty tree, and all with `tmin >= 0` or all without (the child test
-    /// differs).
-    fn lockstep<'r>(&self, rays: &'r [TraceRay]) -> Option<&'r [TraceRay; LANES]> {
-        let rs: &[TraceRay; LANES] = rays.try_into().ok()?;
-        let signed = signed(rs[0].tmin);
-        (!self.nodes.is_empty() && rs.iter().all(|r| self::signed(r.tmin) == signed)).then_some(rs)
-    }
-
-    /// [`Bvh::traverse`] for [`LANES`] rays in lockstep (see [`Bvh::lockstep`]).
-    #[inline(always)]
-    fn traverse_n<const OCTANT: bool>(
-        &self,
-        rays: &[TraceRay; LANES],
-        tmax: &mut [f32; LANES],
-        visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
-    ) {
-        let signed = signed(rays[0].tmin);
-        match (self.path, signed) {
+        }
+        match self.path {
             #[cfg(target_arch = "x86_64")]
-            (SimdPath::Avx2, false) => {
+            SimdPath::Avx2 => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.traverse_n_avx2::<false, OCTANT>(rays, tmax, visit) }
-            }
-            #[cfg(target_arch = "x86_64")]
-            (SimdPath::Avx2, true) => {
-                // SAFETY: as above.
-                unsafe { self.traverse_n_avx2::<true, OCTANT>(rays, tmax, visit) }
+                unsafe { self.stream_avx2::<K, ANY>(kernel, rays, accept, out) }
             }
             // SAFETY: the scalar test needs no CPU feature.
-            (_, false) => unsafe {
-                self.walk_n::<node::Scalar, false, OCTANT, LANES>(rays, tmax, visit)
-            },
-            (_, true) => unsafe {
-                self.walk_n::<node::Scalar, true, OCTANT, LANES>(rays, tmax, visit)
-            },
+            _ => unsafe { self.walk_stream::<node::Scalar, K, ANY>(kernel, rays, accept, out) },
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn traverse_n_avx2<const SIGNED: bool, const OCTANT: bool>(
+    fn stream_avx2<K: Kernel, const ANY: bool>(
         &self,
-        rays: &[TraceRay; LANES],
-        tmax: &mut [f32; LANES],
-        visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
+        kernel: K,
+        rays: &[TraceRay],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.walk_n::<node::Avx2, SIGNED, OCTANT, LANES>(rays, tmax, visit) }
+        unsafe { self.walk_stream::<node::Avx2, K, ANY>(kernel, rays, accept, out) }
+    }
+
+    /// [`LANES`] walkers stepped in turn, one step each: every ray's walk is
+    /// exactly its own single-ray walk (same order, same answers), but the
+    /// independent walks overlap their memory and arithmetic latencies. A walker
+    /// whose ray is done takes the next ray at once, so all lanes stay busy to the
+    /// end of the run. Rays with `tmin < 0` (the signed child test) are traced one
+    /// at a time as they come. The tree is not empty.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
+    #[inline(always)]
+    unsafe fn walk_stream<T: ChildTest, K: Kernel, const ANY: bool>(
+        &self,
+        kernel: K,
+        rays: &[TraceRay],
+        accept: &impl Fn(u32) -> bool,
+        out: &mut [Option<Hit>],
+    ) {
+        let mut next = 0;
+        // The next ray a walker can take; signed ones are traced on the way.
+        let mut take = |out: &mut [Option<Hit>]| {
+            while next < rays.len() {
+                let i = next;
+                next += 1;
+                if signed(rays[i].tmin) {
+                    out[i] = self.one::<K, ANY>(kernel, &rays[i], accept);
+                } else {
+                    return Some(i);
+                }
+            }
+            None
+        };
+        let idle = TraceRay {
+            origin: Vec3::ZERO,
+            direction: Vec3::Z,
+            tmin: 0.0,
+            tmax: 0.0,
+        };
+        let mut ws: [Walker<false, ANY>; LANES] = std::array::from_fn(|_| Walker::new(&idle, 0.0));
+        let mut p: [K::Prepared; LANES] =
+            std::array::from_fn(|_| kernel.prepare(idle.origin, idle.direction));
+        let mut idx = [0usize; LANES];
+        let mut tmax = [0f32; LANES];
+        let mut hits: [Option<Hit>; LANES] = [None; LANES];
+        let mut live: u32 = 0;
+        for l in 0..LANES {
+            if let Some(i) = take(out) {
+                let r = &rays[i];
+                (idx[l], tmax[l], hits[l]) = (i, r.tmax, None);
+                ws[l].reset(r, r.tmax);
+                p[l] = kernel.prepare(r.origin, r.direction);
+                live |= 1 << l;
+            }
+        }
+        while live != 0 {
+            for l in 0..LANES {
+                if live & (1 << l) == 0 {
+                    continue;
+                }
+                let (pl, hit, tmin) = (&p[l], &mut hits[l], rays[idx[l]].tmin);
+                // SAFETY: forwarded from the caller.
+                let more = unsafe {
+                    ws[l].step::<T>(self, &mut tmax[l], &mut |f, c, t: &mut f32| {
+                        self.leaf_visit::<K, ANY>(pl, f, c, tmin, t, accept, hit)
+                    })
+                };
+                if more {
+                    continue;
+                }
+                out[idx[l]] = hits[l];
+                match take(out) {
+                    Some(i) => {
+                        let r = &rays[i];
+                        (idx[l], tmax[l], hits[l]) = (i, r.tmax, None);
+                        ws[l].reset(r, r.tmax);
+                        p[l] = kernel.prepare(r.origin, r.direction);
+                    }
+                    None => live &= !(1 << l),
+                }
+            }
+        }
     }
 
     /// Every hit in `[tmin, tmax]`, sorted by (t, triangle), one per triangle.
@@ -589,40 +634,6 @@ impl Bvh {
         // SAFETY: forwarded from the caller.
         while unsafe { w.step::<T>(self, tmax, &mut visit) } {}
     }
-
-    /// `N` rays walked in lockstep, one step of each in turn: each ray's walk is
-    /// exactly its own single-ray walk (same order, same answers), but the
-    /// independent walks overlap their memory and arithmetic latencies.
-    /// `visit(k, first, count, tmax)` is ray `k`'s leaf visit.
-    ///
-    /// # Safety
-    /// The CPU must support `T`'s instruction set.
-    #[inline(always)]
-    unsafe fn walk_n<T: ChildTest, const SIGNED: bool, const OCTANT: bool, const N: usize>(
-        &self,
-        rays: &[TraceRay; N],
-        tmax: &mut [f32; N],
-        mut visit: impl FnMut(usize, u32, u32, &mut f32) -> bool,
-    ) {
-        let mut ws: [Walker<SIGNED, OCTANT>; N] =
-            std::array::from_fn(|k| Walker::new(&rays[k], tmax[k]));
-        let mut live: u32 = (1 << N) - 1;
-        while live != 0 {
-            for (k, w) in ws.iter_mut().enumerate() {
-                if live & (1 << k) != 0 {
-                    // SAFETY: forwarded from the caller.
-                    let more = unsafe {
-                        w.step::<T>(self, &mut tmax[k], &mut |f, c, t: &mut f32| {
-                            visit(k, f, c, t)
-                        })
-                    };
-                    if !more {
-                        live &= !(1 << k);
-                    }
-                }
-            }
-        }
-    }
 }
 
 /// One ray's traversal state, advanced a node or a leaf at a time by
@@ -653,6 +664,19 @@ impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
             near: [0.0; 8],
             stack: Stack::new(),
         }
+    }
+
+    /// Starts the walk of another ray, keeping the stack's allocation.
+    #[inline(always)]
+    fn reset(&mut self, ray: &TraceRay, tmax: f32) {
+        self.r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
+        self.limit = Self::widen(tmax);
+        self.cur = Entry {
+            child: 0,
+            count: 0,
+            dist: ray.tmin,
+        };
+        self.stack.clear();
     }
 
     #[inline(always)]
@@ -829,6 +853,13 @@ impl<E: Keyed> Stack<E> {
             len: 0,
             spill: Vec::new(),
         }
+    }
+
+    /// Empties the stack.
+    #[inline(always)]
+    fn clear(&mut self) {
+        self.len = 0;
+        self.spill.clear();
     }
 
     /// Makes room for eight pushes.
