@@ -68,7 +68,7 @@ L.append("## Trace throughput (`raypick bench` vs Embree), 2 threads\n")
 L.append("Mrays/s, higher is better. Target: raypick ≥ 1.0× Embree. raypick traces the rays "
          "as `cast` does: an incoherent batch is first sorted by a coarse cell of origin and "
          "direction (the sort is inside the timed trace; answers come back in input order), "
-         "groups of four walk the tree in lockstep, and coherent groups of eight "
+         "groups of eight walk the tree in lockstep (a lane takes the next ray when its ray is done), and coherent groups of eight "
          "(camera rays) trace as one packet; Embree answers one ray per call, in file order. "
          "raypick's ratio column is for its SAH tree (`--build high`), the kind of tree "
          "Embree builds by default (its build times are compared below); the last column is "

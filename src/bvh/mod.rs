@@ -95,7 +95,7 @@ impl BuildQuality {
 
 /// How many rays [`Bvh::closest_many`] and [`Bvh::any_many`] walk in lockstep
 /// (a lane takes the next ray when its ray is done).
-pub const LANES: usize = 4;
+pub const LANES: usize = 8;
 const PREFETCH: bool = true;
 
 /// [`prefetch`] of a child: node `child` (`leaf` false) or a leaf's first block.
@@ -412,6 +412,8 @@ impl Bvh {
         out: &mut [Option<Hit>],
     ) {
         assert_eq!(rays.len(), out.len());
+        // Set up on first use and reused by every run.
+        let mut lanes: Option<Lanes<K, ANY>> = None;
         // `run..at`: rays since the last packet, not yet traced.
         let (mut run, mut at) = (0, 0);
         for rs in rays.chunks(packet::PACKET) {
@@ -423,38 +425,47 @@ impl Bvh {
                     self.coherent(rs)
                 }
             {
-                self.stream::<K, ANY>(kernel, &rays[run..at], accept, &mut out[run..at]);
+                let (before, os) = (&rays[run..at], &mut out[run..at]);
+                self.stream::<K, ANY>(kernel, before, accept, os, &mut lanes);
                 self.packet::<K, ANY>(kernel, rs, accept, &mut out[at..end]);
                 run = end;
             }
             at = end;
         }
-        self.stream::<K, ANY>(kernel, &rays[run..], accept, &mut out[run..]);
+        self.stream::<K, ANY>(kernel, &rays[run..], accept, &mut out[run..], &mut lanes);
     }
 
     /// `any` (`ANY`) or closest hits of `rays` into `out`, [`LANES`] walks at a
     /// time in lockstep ([`Bvh::walk_stream`]). Dispatches to the child test of
     /// [`Bvh::simd_path`].
+    /// `lanes` is the walkers' state, set up here on first use.
     fn stream<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
         rays: &[TraceRay],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
+        lanes: &mut Option<Lanes<K, ANY>>,
     ) {
+        if rays.is_empty() {
+            return;
+        }
         if self.nodes.is_empty() {
             out.fill(None);
             return;
         }
+        let lanes = lanes.get_or_insert_with(|| Lanes::new(kernel));
         match self.path {
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx2 => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.stream_avx2::<K, ANY>(kernel, rays, accept, out) }
+                unsafe { self.stream_avx2::<K, ANY>(kernel, rays, accept, out, lanes) }
             }
             // SAFETY: the scalar test needs no CPU feature.
-            _ => unsafe { self.walk_stream::<node::Scalar, K, ANY>(kernel, rays, accept, out) },
+            _ => unsafe {
+                self.walk_stream::<node::Scalar, K, ANY>(kernel, rays, accept, out, lanes)
+            },
         }
     }
 
@@ -466,9 +477,10 @@ impl Bvh {
         rays: &[TraceRay],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
+        lanes: &mut Lanes<K, ANY>,
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.walk_stream::<node::Avx2, K, ANY>(kernel, rays, accept, out) }
+        unsafe { self.walk_stream::<node::Avx2, K, ANY>(kernel, rays, accept, out, lanes) }
     }
 
     /// [`LANES`] walkers stepped in turn, one step each: every ray's walk is
@@ -487,6 +499,7 @@ impl Bvh {
         rays: &[TraceRay],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
+        lanes: &mut Lanes<K, ANY>,
     ) {
         let mut next = 0;
         // The next ray a walker can take; signed ones are traced on the way.
@@ -502,15 +515,7 @@ impl Bvh {
             }
             None
         };
-        let idle = TraceRay {
-            origin: Vec3::ZERO,
-            direction: Vec3::Z,
-            tmin: 0.0,
-            tmax: 0.0,
-        };
-        let mut ws: [Walker<false, ANY>; LANES] = std::array::from_fn(|_| Walker::new(&idle, 0.0));
-        let mut p: [K::Prepared; LANES] =
-            std::array::from_fn(|_| kernel.prepare(idle.origin, idle.direction));
+        let Lanes { ws, p } = lanes;
         let mut idx = [0usize; LANES];
         let mut tmax = [0f32; LANES];
         let mut hits: [Option<Hit>; LANES] = [None; LANES];
@@ -633,6 +638,28 @@ impl Bvh {
         let mut w = Walker::<SIGNED, OCTANT>::new(ray, *tmax);
         // SAFETY: forwarded from the caller.
         while unsafe { w.step::<T>(self, tmax, &mut visit) } {}
+    }
+}
+
+/// The walkers of [`Bvh::walk_stream`] and their rays' prepared kernel data: a few
+/// kilobytes (each walker's stack), so set up once per batch, not once per run.
+struct Lanes<K: Kernel, const ANY: bool> {
+    ws: [Walker<false, ANY>; LANES],
+    p: [K::Prepared; LANES],
+}
+
+impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
+    fn new(kernel: K) -> Self {
+        let idle = TraceRay {
+            origin: Vec3::ZERO,
+            direction: Vec3::Z,
+            tmin: 0.0,
+            tmax: 0.0,
+        };
+        Lanes {
+            ws: std::array::from_fn(|_| Walker::new(&idle, 0.0)),
+            p: std::array::from_fn(|_| kernel.prepare(idle.origin, idle.direction)),
+        }
     }
 }
 
