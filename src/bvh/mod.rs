@@ -328,8 +328,8 @@ impl Bvh {
         self.one::<K, false>(kernel, ray, &accept)
     }
 
-    /// Some hit in `[tmin, tmax]`: the first one found, children taken in octant
-    /// order (`node::octant_key`).
+    /// Some hit in `[tmin, tmax]`: the first one found, children taken in slot
+    /// order (the order the build laid them out in, the same for every ray).
     pub fn any<K: Kernel>(
         &self,
         kernel: K,
@@ -353,8 +353,8 @@ impl Bvh {
     }
 
     /// [`Bvh::any`] for each of `rays` into `out` (same length): the same answers,
-    /// computed [`LANES`] rays at a time in lockstep, or eight coherent rays of one
-    /// octant as a packet.
+    /// computed [`LANES`] rays at a time in lockstep, or eight coherent rays as a
+    /// packet.
     pub fn any_many<K: Kernel>(
         &self,
         kernel: K,
@@ -402,7 +402,7 @@ impl Bvh {
     }
 
     /// `any` (`ANY`) or closest hits of `rays` into `out`: coherent groups of eight
-    /// as packets (for `any` also of one octant), the runs of other rays streamed
+    /// as packets, the runs of other rays streamed
     /// through [`LANES`] walkers ([`Bvh::stream`]).
     fn many<K: Kernel, const ANY: bool>(
         &self,
@@ -419,11 +419,7 @@ impl Bvh {
         for rs in rays.chunks(packet::PACKET) {
             let end = at + rs.len();
             if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs)
-                && if ANY {
-                    self.coherent_octant(rs)
-                } else {
-                    self.coherent(rs)
-                }
+                && self.coherent(rs)
             {
                 let (before, os) = (&rays[run..at], &mut out[run..at]);
                 self.stream::<K, ANY>(kernel, before, accept, os, &mut lanes);
@@ -584,7 +580,7 @@ impl Bvh {
     /// boxes first; `visit(first_block, count, tmax)` may shrink `tmax`, and returning
     /// false stops the walk. Dispatches to the child test of [`Bvh::simd_path`].
     #[inline(always)]
-    fn traverse<const OCTANT: bool>(
+    fn traverse<const SLOT_ORDER: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
@@ -599,29 +595,29 @@ impl Bvh {
             (SimdPath::Avx2, false) => {
                 // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
                 // said so (`build`, `set_simd_path`).
-                unsafe { self.traverse_avx2::<false, OCTANT>(ray, tmax, visit) }
+                unsafe { self.traverse_avx2::<false, SLOT_ORDER>(ray, tmax, visit) }
             }
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, true) => {
                 // SAFETY: as above.
-                unsafe { self.traverse_avx2::<true, OCTANT>(ray, tmax, visit) }
+                unsafe { self.traverse_avx2::<true, SLOT_ORDER>(ray, tmax, visit) }
             }
             // SAFETY: the scalar test needs no CPU feature.
-            (_, false) => unsafe { self.walk::<node::Scalar, false, OCTANT>(ray, tmax, visit) },
-            (_, true) => unsafe { self.walk::<node::Scalar, true, OCTANT>(ray, tmax, visit) },
+            (_, false) => unsafe { self.walk::<node::Scalar, false, SLOT_ORDER>(ray, tmax, visit) },
+            (_, true) => unsafe { self.walk::<node::Scalar, true, SLOT_ORDER>(ray, tmax, visit) },
         }
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn traverse_avx2<const SIGNED: bool, const OCTANT: bool>(
+    fn traverse_avx2<const SIGNED: bool, const SLOT_ORDER: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
         // SAFETY: this function is compiled for and only called on AVX2 CPUs.
-        unsafe { self.walk::<node::Avx2, SIGNED, OCTANT>(ray, tmax, visit) }
+        unsafe { self.walk::<node::Avx2, SIGNED, SLOT_ORDER>(ray, tmax, visit) }
     }
 
     /// The traversal loop for one ray: a [`Walker`] stepped to the end.
@@ -629,13 +625,13 @@ impl Bvh {
     /// # Safety
     /// The CPU must support `T`'s instruction set.
     #[inline(always)]
-    unsafe fn walk<T: ChildTest, const SIGNED: bool, const OCTANT: bool>(
+    unsafe fn walk<T: ChildTest, const SIGNED: bool, const SLOT_ORDER: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         mut visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
-        let mut w = Walker::<SIGNED, OCTANT>::new(ray, *tmax);
+        let mut w = Walker::<SIGNED, SLOT_ORDER>::new(ray, *tmax);
         // SAFETY: forwarded from the caller.
         while unsafe { w.step::<T>(self, tmax, &mut visit) } {}
     }
@@ -668,7 +664,7 @@ impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
 /// one child is entered directly, the nearer of two is entered and the other
 /// pushed, three or more are pushed and the pushed entries sorted. Popped entries
 /// farther than the current `tmax` are dropped.
-struct Walker<const SIGNED: bool, const OCTANT: bool> {
+struct Walker<const SIGNED: bool, const SLOT_ORDER: bool> {
     r: RayConsts,
     /// What boxes are compared with (see `node::ChildTest`); follows `tmax`.
     limit: f32,
@@ -677,7 +673,7 @@ struct Walker<const SIGNED: bool, const OCTANT: bool> {
     stack: Stack,
 }
 
-impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
+impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
     #[inline(always)]
     fn new(ray: &TraceRay, tmax: f32) -> Self {
         Walker {
@@ -728,12 +724,14 @@ impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
             // SAFETY: forwarded from the caller.
             let mask = unsafe { T::test::<SIGNED>(node, &self.r, self.limit, &mut self.near) };
             if mask != 0 {
-                let (near, sign) = (&self.near, &self.r.sign);
+                let near = &self.near;
                 let entry = |slot: u32| Entry {
                     child: node.child[slot as usize],
                     count: node.count[slot as usize] as u32,
-                    dist: if OCTANT {
-                        node::octant_key(node, slot as usize, sign)
+                    // In slot order the key is the slot: pushed highest first,
+                    // the entries need no sorting.
+                    dist: if SLOT_ORDER {
+                        slot as f32
                     } else {
                         near[slot as usize]
                     },
@@ -777,7 +775,9 @@ impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
                     m &= !(1 << slot);
                     self.stack.push(entry(slot));
                 }
-                self.stack.sort_top(base);
+                if !SLOT_ORDER {
+                    self.stack.sort_top(base);
+                }
                 self.cur = self.stack.pop_unchecked();
                 return true;
             }
@@ -789,9 +789,9 @@ impl<const SIGNED: bool, const OCTANT: bool> Walker<SIGNED, OCTANT> {
         }
         loop {
             match self.stack.pop() {
-                // In octant order `dist` is a key, not a distance; `any` never
+                // In slot order `dist` is a key, not a distance; `any` never
                 // shrinks `tmax`, so there is nothing to drop.
-                Some(e) if OCTANT || e.dist <= self.limit => {
+                Some(e) if SLOT_ORDER || e.dist <= self.limit => {
                     self.cur = e;
                     return true;
                 }
@@ -842,7 +842,7 @@ const fn lines<T>() -> usize {
 }
 
 /// What the traversal stacks hold: a copyable entry with a sort key (an entry
-/// distance, or `any`'s octant key).
+/// distance, or `any`'s slot).
 trait Keyed: Copy {
     const EMPTY: Self;
     fn key(&self) -> f32;

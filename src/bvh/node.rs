@@ -100,14 +100,6 @@ pub struct RayConsts {
 /// distance with the scaled inverse (γ₄), with room to spare.
 pub const FAR_SCALE: f32 = 1.0 + 1.0 / (1 << 20) as f32;
 
-/// Bit a set where the ray goes towards -∞ on axis a (a negative inverse, so
-/// `-0.0` counts as negative): the ray's octant.
-#[inline(always)]
-pub fn octant_of(direction: glam::Vec3) -> u32 {
-    let neg = direction.to_array().map(|d| (1.0 / d < 0.0) as u32);
-    neg[0] | neg[1] << 1 | neg[2] << 2
-}
-
 impl RayConsts {
     pub fn new(origin: glam::Vec3, direction: glam::Vec3, tmin: f32) -> RayConsts {
         let inv = direction.to_array().map(|d| 1.0 / d);
@@ -129,18 +121,6 @@ impl RayConsts {
 #[inline(always)]
 pub fn widen_tmax(tmax: f32) -> f32 {
     tmax * FAR_SCALE
-}
-
-/// The order `any` takes children in: by where the child box's centre lies along
-/// the ray's octant diagonal, lowest first (roughly near to far). It depends on the
-/// ray only through its octant, so rays of one octant walking as a packet each see
-/// the order of their own walk.
-#[inline(always)]
-pub fn octant_key(node: &WideNode, slot: usize, sign: &[f32; 3]) -> f32 {
-    let p = &node.planes;
-    sign[0] * (p[0][slot] + p[1][slot])
-        + sign[1] * (p[2][slot] + p[3][slot])
-        + sign[2] * (p[4][slot] + p[5][slot])
 }
 
 /// `maxps` semantics: `a` if `a > b`, else `b` (so a NaN `a` gives `b`).

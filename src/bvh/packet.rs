@@ -7,9 +7,9 @@
 //! walks the tree in an order that suits the packet, not each ray's own near-to-far
 //! order, and the closest hit does not depend on the order (ties go to the lowest
 //! triangle id, and a box is dropped only when it lies beyond a ray's current hit).
-//! For `any` the packet takes children in octant order, which is the same for every
-//! ray of one octant and is the order of each ray's own walk, so each ray meets its
-//! leaves in the same sequence and stops at the same first hit.
+//! For `any` the packet takes children in slot order, which is the order of every
+//! ray's own walk, so each ray meets its leaves in the same sequence and stops at
+//! the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
 use super::{Bvh, Hit, Keyed, Stack, TraceRay};
@@ -74,15 +74,8 @@ impl Bvh {
         })
     }
 
-    /// Whether `rays` can trace `any` as a packet: coherent, and all in one octant
-    /// (so they share the octant order of `any`).
-    pub(super) fn coherent_octant(&self, rays: &[TraceRay; PACKET]) -> bool {
-        let o = node::octant_of(rays[0].direction);
-        rays.iter().all(|r| node::octant_of(r.direction) == o) && self.coherent(rays)
-    }
-
     /// [`Bvh::closest`] (`ANY = false`, a coherent packet, see [`Bvh::coherent`]) or
-    /// [`Bvh::any`] (`ANY = true`, one octant, see [`Bvh::coherent_octant`]) for each
+    /// [`Bvh::any`] (`ANY = true`) for each
     /// ray of the packet, into `out`.
     pub(super) fn packet<K: Kernel, const ANY: bool>(
         &self,
@@ -122,7 +115,7 @@ impl Bvh {
     /// the rays that entered them; a popped entry keeps only the rays whose current
     /// hit may still lie in its box.
     ///
-    /// `any`: children in octant order (the same for every ray of the packet, and
+    /// `any`: children in slot order (the same for every ray of the packet, and
     /// the order each ray's own `any` walk takes), so each ray meets its leaves in
     /// the order of its own walk and stops at the same first hit; a ray leaves the
     /// packet when it has one.
@@ -147,8 +140,7 @@ impl Bvh {
         let mut hits: [Option<Hit>; PACKET] = [None; PACKET];
         // Rays still walking (`any` drops a ray at its first hit).
         let mut active: u32 = (1 << PACKET) - 1;
-        let sign = rc[0].sign;
-        let one_octant = rc.iter().all(|r| r.sign == sign);
+        let one_octant = rc.iter().all(|r| r.sign == rc[0].sign);
         let mut stack: Stack<Entry> = Stack::new();
         let mut cur = Entry {
             child: 0,
@@ -178,18 +170,15 @@ impl Bvh {
                         child: node.child[slot],
                         count: node.count[slot] as u32,
                         rays: child_rays[slot],
-                        dist: if ANY {
-                            node::octant_key(node, slot, &sign)
-                        } else {
-                            child_near[slot]
-                        },
+                        dist: if ANY { slot as f32 } else { child_near[slot] },
                     };
                     if union & (union - 1) == 0 {
                         cur = entry(union.trailing_zeros() as usize);
                         continue;
                     }
-                    // As a single walk does: highest slot pushed first, then sorted
-                    // by key, far to near, keeping the push order of equal keys.
+                    // As a single walk does: highest slot pushed first, then (closest
+                    // hits) sorted by key, far to near, keeping the push order of
+                    // equal keys; `any` pops them in slot order as pushed.
                     stack.make_room();
                     let base = stack.len;
                     let mut u = union;
@@ -198,7 +187,9 @@ impl Bvh {
                         u &= !(1 << slot);
                         stack.push(entry(slot as usize));
                     }
-                    stack.sort_top(base);
+                    if !ANY {
+                        stack.sort_top(base);
+                    }
                     cur = stack.pop_unchecked();
                     continue;
                 }
