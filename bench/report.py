@@ -53,7 +53,7 @@ L.append("- SIMD: " + ", ".join(f for f in ["avx2", "fma", "avx512f"] if f in fl
 L.append(f"- OS: {platform.platform()}")
 L.append(f"- Date: {datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}")
 L.append(f"- {a.raypick}; {a.rustc}; release profile (fat LTO), no target-cpu: AVX2 chosen at run time")
-L.append(f"- Reference: {a.embree or 'embreex not available'} (Embree 3 single-ray queries through "
+L.append(f"- Reference: {a.embree or 'embreex not available'} (the Embree 4.4.0 library embreex bundles; single-ray queries through "
          "`EmbreeScene.run`, rays split over 2 Python threads)")
 try:
     la = open("/proc/loadavg").read().split()[:3]
