@@ -402,8 +402,8 @@ impl Bvh {
     }
 
     /// `any` (`ANY`) or closest hits of `rays` into `out`: coherent groups of eight
-    /// as packets, the runs of other rays streamed
-    /// through [`LANES`] walkers ([`Bvh::stream`]).
+    /// as packets, the runs of other rays streamed through [`LANES`] walkers
+    /// ([`Bvh::stream`]).
     fn many<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
@@ -432,9 +432,8 @@ impl Bvh {
     }
 
     /// `any` (`ANY`) or closest hits of `rays` into `out`, [`LANES`] walks at a
-    /// time in lockstep ([`Bvh::walk_stream`]). Dispatches to the child test of
-    /// [`Bvh::simd_path`].
-    /// `lanes` is the walkers' state, set up here on first use.
+    /// time in lockstep ([`Bvh::walk_stream`]); `lanes`, the walkers' state, is set
+    /// up here on first use. Dispatches to the child test of [`Bvh::simd_path`].
     fn stream<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
@@ -660,10 +659,11 @@ impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
 }
 
 /// One ray's traversal state, advanced a node or a leaf at a time by
-/// [`Walker::step`]. Children the ray enters are taken nearest first, ties by slot:
-/// one child is entered directly, the nearer of two is entered and the other
-/// pushed, three or more are pushed and the pushed entries sorted. Popped entries
-/// farther than the current `tmax` are dropped.
+/// [`Walker::step`]. Children the ray enters are taken nearest first, ties by slot
+/// (with `SLOT_ORDER`, for `any`: in slot order): one child is entered directly, the
+/// nearer of two is entered and the other pushed, three or more are pushed and the
+/// pushed entries sorted. Popped entries farther than the current `tmax` are
+/// dropped.
 struct Walker<const SIGNED: bool, const SLOT_ORDER: bool> {
     r: RayConsts,
     /// What boxes are compared with (see `node::ChildTest`); follows `tmax`.

@@ -27,7 +27,7 @@ pub fn alike(o0: glam::Vec3, d0: glam::Vec3, o1: glam::Vec3, d1: glam::Vec3, nea
 }
 
 /// A child waiting on the packet's stack: what it is, which rays entered its box,
-/// and the nearest of their entry distances.
+/// and the nearest of their entry distances (for `any`, its slot).
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     child: u32,
@@ -74,9 +74,8 @@ impl Bvh {
         })
     }
 
-    /// [`Bvh::closest`] (`ANY = false`, a coherent packet, see [`Bvh::coherent`]) or
-    /// [`Bvh::any`] (`ANY = true`) for each
-    /// ray of the packet, into `out`.
+    /// [`Bvh::closest`] (`ANY = false`) or [`Bvh::any`] (`ANY = true`) for each ray
+    /// of a coherent packet (see [`Bvh::coherent`]), into `out`.
     pub(super) fn packet<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
