@@ -1093,6 +1093,22 @@ mod tests {
     }
 
     #[test]
+    fn auto_builds_fastest_for_few_rays_and_high_otherwise() {
+        use BuildQuality::*;
+        assert_eq!(Auto.resolve(Some(4), 1000), Fastest);
+        assert_eq!(Auto.resolve(Some(3999), 1000), Fastest);
+        assert_eq!(Auto.resolve(Some(4000), 1000), High);
+        // Unknown (a pipe): the SAH tree.
+        assert_eq!(Auto.resolve(None, 1000), High);
+        assert_eq!(Auto.resolve(Some(0), 0), High);
+        // An explicit quality is kept.
+        for q in [Fastest, Fast, Medium, High] {
+            assert_eq!(q.resolve(Some(1), 1_000_000), q);
+            assert_eq!(q.resolve(None, 10), q);
+        }
+    }
+
+    #[test]
     fn prefetches_cover_nodes_and_blocks() {
         assert_eq!(lines::<WideNode>(), 4);
         assert_eq!(lines::<TriBlock>(), 3);

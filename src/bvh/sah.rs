@@ -323,8 +323,10 @@ fn split(part: Part, median: bool) -> (Part, Part) {
 /// The bin of a (doubled) centre `c` on each axis: `(c - lo) · scale`, at most
 /// `BINS - 1`, truncated. The value is never negative or NaN (`c >= lo`, and
 /// `scale` is finite and not negative), so on x86-64 one truncating conversion of
-/// all three lanes does what `as` does with its range checks; the integer clamp
-/// keeps even a NaN centre (which the conversion makes `i32::MIN`) inside the bins.
+/// all three lanes does what `as` does with its range checks. Even a NaN centre
+/// (never built from finite triangles) lands inside the bins: the float `min`
+/// turns it into `BINS - 1`, and the integer clamp would catch the conversion's
+/// `i32::MIN`.
 #[inline(always)]
 fn bins(c: Vec3A, lo: Vec3A, scale: Vec3A) -> [usize; 3] {
     let t = ((c - lo) * scale).min(Vec3A::splat((BINS - 1) as f32));
@@ -398,6 +400,27 @@ mod tests {
         assert!(check(&build(&same), &same) <= 10);
         assert_eq!(build(&same[..1]).nodes.len(), 1);
         assert!(build(&[]).nodes.is_empty());
+    }
+
+    #[test]
+    fn bins_truncate_clamp_and_survive_nan() {
+        let (lo, scale) = (Vec3A::ZERO, Vec3A::new(BINS as f32, 1.0, 0.0));
+        // Truncation, the top edge clamped into the last bin, a zero scale.
+        assert_eq!(
+            bins(Vec3A::new(0.99 / BINS as f32, 0.5, 7.0), lo, scale),
+            [0, 0, 0]
+        );
+        assert_eq!(
+            bins(Vec3A::new(1.0, 15.9, 3.0), lo, scale),
+            [BINS - 1, 15, 0]
+        );
+        assert_eq!(
+            bins(Vec3A::new(2.0, 100.0, 0.0), lo, scale),
+            [BINS - 1, BINS - 1, 0]
+        );
+        // A NaN centre (never built from finite triangles) stays inside the bins.
+        let k = bins(Vec3A::splat(f32::NAN), lo, scale);
+        assert!(k.iter().all(|&k| k < BINS), "{k:?}");
     }
 
     #[test]
