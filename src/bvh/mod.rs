@@ -510,17 +510,10 @@ impl Bvh {
             }
             None
         };
-        let Lanes { ws, p } = lanes;
-        let mut idx = [0usize; LANES];
-        let mut tmax = [0f32; LANES];
-        let mut hits: [Option<Hit>; LANES] = [None; LANES];
         let mut live: u32 = 0;
         for l in 0..LANES {
             if let Some(i) = take(out) {
-                let r = &rays[i];
-                (idx[l], tmax[l], hits[l]) = (i, r.tmax, None);
-                ws[l].reset(r, r.tmax);
-                p[l] = kernel.prepare(r.origin, r.direction);
+                lanes.start(l, i, &rays[i], kernel);
                 live |= 1 << l;
             }
         }
@@ -529,6 +522,13 @@ impl Bvh {
                 if live & (1 << l) == 0 {
                     continue;
                 }
+                let Lanes {
+                    ws,
+                    p,
+                    idx,
+                    tmax,
+                    hits,
+                } = &mut *lanes;
                 let (pl, hit, tmin) = (&p[l], &mut hits[l], rays[idx[l]].tmin);
                 // SAFETY: forwarded from the caller.
                 let more = unsafe {
@@ -541,12 +541,7 @@ impl Bvh {
                 }
                 out[idx[l]] = hits[l];
                 match take(out) {
-                    Some(i) => {
-                        let r = &rays[i];
-                        (idx[l], tmax[l], hits[l]) = (i, r.tmax, None);
-                        ws[l].reset(r, r.tmax);
-                        p[l] = kernel.prepare(r.origin, r.direction);
-                    }
+                    Some(i) => lanes.start(l, i, &rays[i], kernel),
                     None => live &= !(1 << l),
                 }
             }
@@ -636,11 +631,15 @@ impl Bvh {
     }
 }
 
-/// The walkers of [`Bvh::walk_stream`] and their rays' prepared kernel data: a few
-/// kilobytes (each walker's stack), so set up once per batch, not once per run.
+/// The lanes of [`Bvh::walk_stream`]: each lane's walker, its ray's prepared
+/// kernel data, index, `tmax` and hit so far. A few kilobytes (each walker's
+/// stack), so set up once per batch, not once per run.
 struct Lanes<K: Kernel, const ANY: bool> {
     ws: [Walker<false, ANY>; LANES],
     p: [K::Prepared; LANES],
+    idx: [usize; LANES],
+    tmax: [f32; LANES],
+    hits: [Option<Hit>; LANES],
 }
 
 impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
@@ -654,7 +653,18 @@ impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
         Lanes {
             ws: std::array::from_fn(|_| Walker::new(&idle, 0.0)),
             p: std::array::from_fn(|_| kernel.prepare(idle.origin, idle.direction)),
+            idx: [0; LANES],
+            tmax: [0.0; LANES],
+            hits: [None; LANES],
         }
+    }
+
+    /// Starts lane `l` on ray `i`, `ray`.
+    #[inline(always)]
+    fn start(&mut self, l: usize, i: usize, ray: &TraceRay, kernel: K) {
+        (self.idx[l], self.tmax[l], self.hits[l]) = (i, ray.tmax, None);
+        self.ws[l].reset(ray, ray.tmax);
+        self.p[l] = kernel.prepare(ray.origin, ray.direction);
     }
 }
 
@@ -676,14 +686,11 @@ struct Walker<const SIGNED: bool, const SLOT_ORDER: bool> {
 impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
     #[inline(always)]
     fn new(ray: &TraceRay, tmax: f32) -> Self {
+        let (r, limit, cur) = Self::start(ray, tmax);
         Walker {
-            r: RayConsts::new(ray.origin, ray.direction, ray.tmin),
-            limit: Self::widen(tmax),
-            cur: Entry {
-                child: 0,
-                count: 0,
-                dist: ray.tmin,
-            },
+            r,
+            limit,
+            cur,
             near: [0.0; 8],
             stack: Stack::new(),
         }
@@ -692,14 +699,21 @@ impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
     /// Starts the walk of another ray, keeping the stack's allocation.
     #[inline(always)]
     fn reset(&mut self, ray: &TraceRay, tmax: f32) {
-        self.r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
-        self.limit = Self::widen(tmax);
-        self.cur = Entry {
+        (self.r, self.limit, self.cur) = Self::start(ray, tmax);
+        self.stack.clear();
+    }
+
+    /// A walk's starting state: the ray's constants, the limit for `tmax`, and
+    /// the root as the current entry.
+    #[inline(always)]
+    fn start(ray: &TraceRay, tmax: f32) -> (RayConsts, f32, Entry) {
+        let root = Entry {
             child: 0,
             count: 0,
             dist: ray.tmin,
         };
-        self.stack.clear();
+        let r = RayConsts::new(ray.origin, ray.direction, ray.tmin);
+        (r, Self::widen(tmax), root)
     }
 
     #[inline(always)]
