@@ -99,17 +99,15 @@ pub const LANES: usize = 8;
 const PREFETCH: bool = true;
 
 /// [`prefetch`] of a child: node `child` (`leaf` false) or a leaf's first block.
+/// The address is picked without a branch (whether a child is a leaf is a coin
+/// toss to the branch predictor), and four lines are asked for either way: a
+/// block spans three, and the fourth costs less than the branch did.
 #[inline(always)]
 fn prefetch_child(bvh: &Bvh, child: u32, leaf: bool) {
-    if leaf {
-        prefetch::<TriBlock, { lines::<TriBlock>() }>(
-            bvh.blocks.as_ptr().wrapping_add(child as usize),
-        );
-    } else {
-        prefetch::<WideNode, { lines::<WideNode>() }>(
-            bvh.nodes.as_ptr().wrapping_add(child as usize),
-        );
-    }
+    let node = bvh.nodes.as_ptr().wrapping_add(child as usize) as *const u8;
+    let block = bvh.blocks.as_ptr().wrapping_add(child as usize) as *const u8;
+    let p = std::hint::select_unpredictable(leaf, block, node);
+    prefetch::<{ lines::<WideNode>() }>(p);
 }
 
 /// A ray as the BVH traverses it: unit direction, inclusive `[tmin, tmax]`.
@@ -825,12 +823,12 @@ struct Entry {
     dist: f32,
 }
 
-/// Hints that the `T` at `p` will be read soon: the `LINES` cache lines from the
-/// one `p` is in (a `WideNode` is four lines from its aligned start; a `TriBlock`,
-/// 160 bytes at a multiple of 32, three). Never faults: a prefetch of any address
+/// Hints that the `LINES` cache lines from the one `p` is in will be read soon (a
+/// `WideNode` is four lines from its aligned start; a `TriBlock`, 160 bytes at a
+/// multiple of 32, three; see [`lines`]). Never faults: a prefetch of any address
 /// is harmless.
 #[inline(always)]
-fn prefetch<T, const LINES: usize>(p: *const T) {
+fn prefetch<const LINES: usize>(p: *const u8) {
     #[cfg(target_arch = "x86_64")]
     {
         let first = p as usize & !63;
@@ -1126,6 +1124,8 @@ mod tests {
     fn prefetches_cover_nodes_and_blocks() {
         assert_eq!(lines::<WideNode>(), 4);
         assert_eq!(lines::<TriBlock>(), 3);
+        // `prefetch_child` asks for a node's lines whatever the child is.
+        assert!(lines::<TriBlock>() <= lines::<WideNode>());
         // Any 32-byte aligned 160-byte block ends within three lines of its start.
         for offset in (0..64).step_by(align_of::<TriBlock>()) {
             let last = (offset + size_of::<TriBlock>() - 1) / 64;

@@ -154,6 +154,12 @@ fn sse_block(r: &ShearedRay, block: &TriBlock, lanes: u32, tmin: f32, tmax: f32)
             _mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(v, zero)),
             _mm_cmpgt_ps(w, zero),
         );
+        // Most blocks a ray reaches miss on every lane's edge test: stop before
+        // the distance and its division.
+        let inside = !(_mm_movemask_ps(_mm_and_ps(neg, pos)) as u32) & lanes;
+        if inside | scalar_lanes == 0 {
+            return BlockHits::default();
+        }
         let det = _mm_add_ps(_mm_add_ps(u, v), w);
         let finite = _mm_cmplt_ps(
             _mm_andnot_ps(_mm_set1_ps(-0.0), det),
