@@ -669,9 +669,10 @@ impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
 /// One ray's traversal state, advanced a node or a leaf at a time by
 /// [`Walker::step`]. Children the ray enters are taken nearest first, ties by slot
 /// (with `SLOT_ORDER`, for `any`: in slot order): one child is entered directly, the
-/// nearer of two is entered and the other pushed, three or more are pushed and the
-/// pushed entries sorted. Popped entries farther than the current `tmax` are
-/// dropped.
+/// nearer of two is entered and the other pushed, three or more are written
+/// straight to their sorted places ([`node::ChildTest::farther`], no compare-and-
+/// move loop) and the nearest popped. Popped entries farther than the current
+/// `tmax` are dropped.
 struct Walker<const SIGNED: bool, const SLOT_ORDER: bool> {
     r: RayConsts,
     /// What boxes are compared with (see `node::ChildTest`); follows `tmax`.
@@ -769,27 +770,18 @@ impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
                 self.stack.make_room();
                 if rest & (rest - 1) == 0 {
                     let (ea, eb) = (entry(a), entry(rest.trailing_zeros()));
-                    if eb.dist < ea.dist {
-                        self.stack.push(ea);
-                        self.cur = eb;
-                    } else {
-                        self.stack.push(eb);
-                        self.cur = ea;
-                    }
+                    // Whether the second is nearer is a coin toss: no branch.
+                    let (far, near) =
+                        std::hint::select_unpredictable(eb.dist < ea.dist, (ea, eb), (eb, ea));
+                    self.stack.push(far);
+                    self.cur = near;
                     return true;
                 }
-                // Pushed highest slot first, then sorted far to near (stable): the
-                // top is the nearest child, ties by lowest slot.
-                let base = self.stack.len;
-                let mut m = mask;
-                while m != 0 {
-                    let slot = 31 - m.leading_zeros();
-                    m &= !(1 << slot);
-                    self.stack.push(entry(slot));
-                }
-                if !SLOT_ORDER {
-                    self.stack.sort_top(base);
-                }
+                // Each child goes straight to its place, no compare-and-move loop.
+                // SAFETY: forwarded from the caller.
+                let place = unsafe { places::<T, SLOT_ORDER>(&self.near, mask) };
+                self.stack
+                    .push_placed(mask, &place, |slot| entry(slot as u32));
                 self.cur = self.stack.pop_unchecked();
                 return true;
             }
@@ -853,29 +845,39 @@ const fn lines<T>() -> usize {
     (size + slack).div_ceil(64)
 }
 
-/// What the traversal stacks hold: a copyable entry with a sort key (an entry
-/// distance, or `any`'s slot).
-trait Keyed: Copy {
+/// What the traversal stacks hold: a copyable entry with a filler value.
+trait StackEntry: Copy {
     const EMPTY: Self;
-    fn key(&self) -> f32;
 }
 
-impl Keyed for Entry {
+impl StackEntry for Entry {
     const EMPTY: Entry = Entry {
         child: 0,
         count: 0,
         dist: 0.0,
     };
-    #[inline(always)]
-    fn key(&self) -> f32 {
-        self.dist
+}
+
+/// Where the children in `mask` go on the stack (see [`Stack::push_placed`]):
+/// nearest by `near` on top, ties by lowest slot; with `SLOT_ORDER` (`any`), by
+/// slot alone.
+///
+/// # Safety
+/// The CPU must support `T`'s instruction set.
+#[inline(always)]
+unsafe fn places<T: ChildTest, const SLOT_ORDER: bool>(near: &[f32; 8], mask: u32) -> [u32; 8] {
+    if SLOT_ORDER {
+        std::array::from_fn(|i| (mask >> i >> 1).count_ones())
+    } else {
+        // SAFETY: forwarded from the caller.
+        unsafe { T::farther(near, mask) }
     }
 }
 
 /// The traversal stack: [`INLINE`] entries inline; when a node's children would not
 /// fit, the bottom half moves to a Vec (and comes back when the inline part
 /// empties), so the stack is never clamped and the top is always contiguous.
-struct Stack<E: Keyed = Entry> {
+struct Stack<E: StackEntry = Entry> {
     inline: [E; INLINE],
     len: usize,
     spill: Vec<E>,
@@ -884,7 +886,7 @@ struct Stack<E: Keyed = Entry> {
 /// Entries a [`Stack`] holds inline.
 const INLINE: usize = 64;
 
-impl<E: Keyed> Stack<E> {
+impl<E: StackEntry> Stack<E> {
     #[inline(always)]
     fn new() -> Self {
         Stack {
@@ -924,19 +926,18 @@ impl<E: Keyed> Stack<E> {
         self.len += 1;
     }
 
-    /// Sorts the entries from `base` up by distance, far to near, keeping the push
-    /// order of equal distances.
+    /// Pushes the entries of the slots in `mask` (after [`Stack::make_room`]),
+    /// slot `s`'s `place[s]` above the current top ([`places`]).
     #[inline(always)]
-    fn sort_top(&mut self, base: usize) {
-        for i in base + 1..self.len {
-            let x = self.inline[i];
-            let mut j = i;
-            while j > base && self.inline[j - 1].key() < x.key() {
-                self.inline[j] = self.inline[j - 1];
-                j -= 1;
-            }
-            self.inline[j] = x;
+    fn push_placed(&mut self, mask: u32, place: &[u32; 8], entry: impl Fn(usize) -> E) {
+        let base = self.len;
+        let mut m = mask;
+        while m != 0 {
+            let slot = m.trailing_zeros() as usize;
+            m &= m - 1;
+            self.inline[base + place[slot] as usize] = entry(slot);
         }
+        self.len += mask.count_ones() as usize;
     }
 
     /// Pops right after pushes (the inline part is not empty).
@@ -1149,17 +1150,79 @@ mod tests {
         assert_eq!(s.pop(), None);
     }
 
-    #[test]
-    fn sorted_top_pops_nearest_first_and_keeps_push_order_of_ties() {
-        let mut s = Stack::new();
-        s.make_room();
-        s.push(e(99, -1.0));
-        let base = s.len;
-        for (i, d) in [(7, 3.0), (5, 1.0), (4, 3.0), (2, 1.0), (0, 2.0)] {
-            s.push(e(i, d));
+    /// The children of `mask` placed by `places` on every child-test path this
+    /// CPU has, in the order they pop (an entry pushed before them pops last).
+    fn pop_order<const SLOT_ORDER: bool>(near: &[f32; 8], mask: u32) -> Vec<Vec<u32>> {
+        let mut paths = vec![SimdPath::Scalar];
+        if SimdPath::Avx2.available() {
+            paths.push(SimdPath::Avx2);
         }
-        s.sort_top(base);
-        let order: Vec<u32> = std::iter::from_fn(|| s.pop().map(|x| x.child)).collect();
-        assert_eq!(order, [2, 5, 0, 4, 7, 99]);
+        let mut orders = Vec::new();
+        for path in paths {
+            // SAFETY: only paths this CPU has.
+            let place = unsafe {
+                match path {
+                    #[cfg(target_arch = "x86_64")]
+                    SimdPath::Avx2 => places::<node::Avx2, SLOT_ORDER>(near, mask),
+                    _ => places::<node::Scalar, SLOT_ORDER>(near, mask),
+                }
+            };
+            let mut s = Stack::new();
+            s.make_room();
+            s.push(e(99, -1.0));
+            s.make_room();
+            s.push_placed(mask, &place, |slot| e(slot as u32, near[slot]));
+            let mut order: Vec<u32> = std::iter::from_fn(|| s.pop().map(|x| x.child)).collect();
+            assert_eq!(
+                order.pop(),
+                Some(99),
+                "{path:?}: the entry below stays below"
+            );
+            orders.push(order);
+        }
+        orders
+    }
+
+    #[test]
+    fn placed_children_pop_nearest_first_ties_by_lowest_slot() {
+        let mut near = [9.0; 8];
+        for (slot, d) in [(7, 3.0), (5, 1.0), (4, 3.0), (2, 1.0), (0, 2.0)] {
+            near[slot] = d;
+        }
+        let mask = 0b1011_0101;
+        for order in pop_order::<false>(&near, mask) {
+            assert_eq!(order, [2, 5, 0, 4, 7]);
+        }
+        for order in pop_order::<true>(&near, mask) {
+            assert_eq!(order, [0, 2, 4, 5, 7]);
+        }
+    }
+
+    /// Placed children pop in the order of a stable sort by distance (so ties by
+    /// slot), on both child-test paths, with ties, signed zeros and infinities;
+    /// in slot order with `SLOT_ORDER`.
+    #[test]
+    fn placed_children_pop_in_stable_sorted_order() {
+        let mut rng = crate::random::SplitMix64::new(11);
+        let values = [0.0, -0.0, 1.0, 1.0, 2.5, f32::INFINITY, 0.5, 3.0];
+        for _ in 0..20_000 {
+            let mask = (rng.next_u64() & 0xff) as u32;
+            let near: [f32; 8] = std::array::from_fn(|_| {
+                let k = rng.next_u64() as usize;
+                if k.is_multiple_of(3) {
+                    rng.f32() * 4.0
+                } else {
+                    values[k % values.len()]
+                }
+            });
+            let mut want: Vec<u32> = (0..8).filter(|&s| mask & (1 << s) != 0).collect();
+            for got in pop_order::<true>(&near, mask) {
+                assert_eq!(got, want, "slot order, mask {mask:#x}");
+            }
+            want.sort_by(|&a, &b| near[a as usize].partial_cmp(&near[b as usize]).unwrap());
+            for got in pop_order::<false>(&near, mask) {
+                assert_eq!(got, want, "mask {mask:#x} near {near:?}");
+            }
+        }
     }
 }

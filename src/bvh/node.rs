@@ -153,6 +153,24 @@ pub trait ChildTest {
         near: &mut [f32; 8],
     ) -> u32;
 
+    /// For each slot in `mask`, how many slots of `mask` are taken after it:
+    /// nearer by `near` is taken first, ties by lower slot. Other slots' values
+    /// are unspecified. `near` holds no NaN in `mask`'s slots.
+    ///
+    /// # Safety
+    /// The CPU must support the implementation's instruction set.
+    #[inline(always)]
+    unsafe fn farther(near: &[f32; 8], mask: u32) -> [u32; 8] {
+        std::array::from_fn(|i| {
+            let mut n = 0;
+            for j in 0..8 {
+                let after = near[j] > near[i] || (near[j] == near[i] && j > i);
+                n += (mask >> j & 1 == 1 && after) as u32;
+            }
+            n
+        })
+    }
+
     /// The unsigned test for the rays of a packet whose bits are set in `rays`
     /// (`tmax[k]` already widened): for each child slot, the rays that enter it
     /// and the nearest of their entry distances (∞ when none). Returns the slots
@@ -248,6 +266,12 @@ impl ChildTest for Avx2 {
         // SAFETY: the caller guarantees AVX2 (the BVH only takes this path after
         // `is_x86_feature_detected!("avx2")`).
         unsafe { avx2_test::<SIGNED>(node, r, tmax, near) }
+    }
+
+    #[inline(always)]
+    unsafe fn farther(near: &[f32; 8], mask: u32) -> [u32; 8] {
+        // SAFETY: as above.
+        unsafe { avx2_farther(near, mask) }
     }
 
     #[inline(always)]
@@ -396,6 +420,49 @@ fn avx2_packet<const P: usize, const ONE_OCTANT: bool>(
         _mm256_storeu_ps(child_near.as_mut_ptr(), cn);
     }
     union
+}
+
+/// [`ChildTest::farther`] for all eight slots at once: each slot's distance is
+/// compared with every other slot's, brought to it by a rotation of the vector.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn avx2_farther(near: &[f32; 8], mask: u32) -> [u32; 8] {
+    use std::arch::x86_64::*;
+    let bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let in_mask = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask as i32), bits), bits);
+    // SAFETY: `near` is 8 f32s; the unaligned load reads exactly those.
+    let d = unsafe { _mm256_loadu_ps(near.as_ptr()) };
+    // Slots outside `mask` are -∞: never farther than, nor as far as, a slot in it.
+    let d = _mm256_blendv_ps(
+        _mm256_set1_ps(f32::NEG_INFINITY),
+        d,
+        _mm256_castsi256_ps(in_mask),
+    );
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let mut count = _mm256_setzero_si256();
+    for r in 1..8 {
+        // Lane i sees slot j = (i + r) mod 8, which is a higher slot when i < 8 - r.
+        let j = _mm256_and_si256(
+            _mm256_add_epi32(lane, _mm256_set1_epi32(r)),
+            _mm256_set1_epi32(7),
+        );
+        let other = _mm256_permutevar8x32_ps(d, j);
+        let higher = _mm256_cmpgt_epi32(_mm256_set1_epi32(8 - r), lane);
+        let after = _mm256_or_ps(
+            _mm256_cmp_ps::<_CMP_GT_OQ>(other, d),
+            _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(other, d),
+                _mm256_castsi256_ps(higher),
+            ),
+        );
+        // A true compare is -1.
+        count = _mm256_sub_epi32(count, _mm256_castps_si256(after));
+    }
+    let mut out = [0u32; 8];
+    // SAFETY: 8 u32s; the unaligned store writes exactly those.
+    unsafe { _mm256_storeu_si256(out.as_mut_ptr() as *mut __m256i, count) };
+    out
 }
 
 #[cfg(target_arch = "x86_64")]

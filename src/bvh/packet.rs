@@ -12,7 +12,7 @@
 //! the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
-use super::{Bvh, Hit, Keyed, Stack, TraceRay};
+use super::{Bvh, Hit, Stack, StackEntry, TraceRay, places};
 use crate::intersect::Kernel;
 
 /// Rays per packet.
@@ -36,17 +36,13 @@ struct Entry {
     dist: f32,
 }
 
-impl Keyed for Entry {
+impl StackEntry for Entry {
     const EMPTY: Entry = Entry {
         child: 0,
         count: 0,
         rays: 0,
         dist: 0.0,
     };
-    #[inline(always)]
-    fn key(&self) -> f32 {
-        self.dist
-    }
 }
 
 impl Bvh {
@@ -175,20 +171,12 @@ impl Bvh {
                         cur = entry(union.trailing_zeros() as usize);
                         continue;
                     }
-                    // As a single walk does: highest slot pushed first, then (closest
-                    // hits) sorted by key, far to near, keeping the push order of
-                    // equal keys; `any` pops them in slot order as pushed.
+                    // As a single walk does: each child straight to its place,
+                    // nearest on top, ties by lowest slot (`any`: in slot order).
                     stack.make_room();
-                    let base = stack.len;
-                    let mut u = union;
-                    while u != 0 {
-                        let slot = 31 - u.leading_zeros();
-                        u &= !(1 << slot);
-                        stack.push(entry(slot as usize));
-                    }
-                    if !ANY {
-                        stack.sort_top(base);
-                    }
+                    // SAFETY: forwarded from the caller.
+                    let place = unsafe { places::<T, ANY>(&child_near, union) };
+                    stack.push_placed(union, &place, entry);
                     cur = stack.pop_unchecked();
                     continue;
                 }
