@@ -451,8 +451,8 @@ impl Bvh {
         match self.path {
             #[cfg(target_arch = "x86_64")]
             SimdPath::Avx2 => {
-                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
-                // said so (`build`, `set_simd_path`).
+                // SAFETY: `path` is Avx2 only when `SimdPath::available` found AVX2
+                // and the bit-manipulation features (`build`, `set_simd_path`).
                 unsafe { self.stream_avx2::<K, ANY>(kernel, rays, accept, out, lanes) }
             }
             // SAFETY: the scalar test needs no CPU feature.
@@ -463,7 +463,7 @@ impl Bvh {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
     fn stream_avx2<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
@@ -472,7 +472,8 @@ impl Bvh {
         out: &mut [Option<Hit>],
         lanes: &mut Lanes<K, ANY>,
     ) {
-        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        // SAFETY: this function is compiled for and only called on CPUs with
+        // `SimdPath::Avx2`'s features.
         unsafe { self.walk_stream::<node::Avx2, K, ANY>(kernel, rays, accept, out, lanes) }
     }
 
@@ -585,8 +586,8 @@ impl Bvh {
         match (self.path, signed) {
             #[cfg(target_arch = "x86_64")]
             (SimdPath::Avx2, false) => {
-                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
-                // said so (`build`, `set_simd_path`).
+                // SAFETY: `path` is Avx2 only when `SimdPath::available` found AVX2
+                // and the bit-manipulation features (`build`, `set_simd_path`).
                 unsafe { self.traverse_avx2::<false, SLOT_ORDER>(ray, tmax, visit) }
             }
             #[cfg(target_arch = "x86_64")]
@@ -601,14 +602,15 @@ impl Bvh {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
     fn traverse_avx2<const SIGNED: bool, const SLOT_ORDER: bool>(
         &self,
         ray: &TraceRay,
         tmax: &mut f32,
         visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
-        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        // SAFETY: this function is compiled for and only called on CPUs with
+        // `SimdPath::Avx2`'s features.
         unsafe { self.walk::<node::Avx2, SIGNED, SLOT_ORDER>(ray, tmax, visit) }
     }
 

@@ -27,7 +27,9 @@ pub const SLAB_SLACK: f32 = 4.0e-7;
 pub enum SimdPath {
     /// Portable scalar code.
     Scalar,
-    /// AVX2: all eight children in one 256-bit vector per plane.
+    /// AVX2: all eight children in one 256-bit vector per plane. The walks
+    /// that use it are also compiled for the bit-manipulation instructions
+    /// every AVX2 CPU has (BMI1, BMI2, LZCNT, POPCNT), and checked for them.
     Avx2,
 }
 
@@ -38,11 +40,8 @@ impl SimdPath {
         if std::env::var_os("RAYPICK_SIMD").is_some_and(|v| v == "scalar") {
             return SimdPath::Scalar;
         }
-        #[cfg(target_arch = "x86_64")]
-        {
-            if is_x86_feature_detected!("avx2") {
-                return SimdPath::Avx2;
-            }
+        if SimdPath::Avx2.available() {
+            return SimdPath::Avx2;
         }
         SimdPath::Scalar
     }
@@ -52,7 +51,13 @@ impl SimdPath {
         match self {
             SimdPath::Scalar => true,
             #[cfg(target_arch = "x86_64")]
-            SimdPath::Avx2 => is_x86_feature_detected!("avx2"),
+            SimdPath::Avx2 => {
+                is_x86_feature_detected!("avx2")
+                    && is_x86_feature_detected!("bmi1")
+                    && is_x86_feature_detected!("bmi2")
+                    && is_x86_feature_detected!("lzcnt")
+                    && is_x86_feature_detected!("popcnt")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             SimdPath::Avx2 => false,
         }
@@ -264,7 +269,7 @@ impl ChildTest for Avx2 {
         near: &mut [f32; 8],
     ) -> u32 {
         // SAFETY: the caller guarantees AVX2 (the BVH only takes this path after
-        // `is_x86_feature_detected!("avx2")`).
+        // `SimdPath::available`).
         unsafe { avx2_test::<SIGNED>(node, r, tmax, near) }
     }
 

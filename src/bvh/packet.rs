@@ -82,8 +82,8 @@ impl Bvh {
         match self.path {
             #[cfg(target_arch = "x86_64")]
             super::SimdPath::Avx2 => {
-                // SAFETY: `path` is Avx2 only when `is_x86_feature_detected!("avx2")`
-                // said so (`build`, `set_simd_path`).
+                // SAFETY: `path` is Avx2 only when `SimdPath::available` found AVX2
+                // and the bit-manipulation features (`build`, `set_simd_path`).
                 unsafe { self.packet_avx2::<K, ANY>(kernel, rays, accept, out) }
             }
             // SAFETY: the scalar test needs no CPU feature.
@@ -92,7 +92,7 @@ impl Bvh {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
     fn packet_avx2<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
@@ -100,7 +100,8 @@ impl Bvh {
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
-        // SAFETY: this function is compiled for and only called on AVX2 CPUs.
+        // SAFETY: this function is compiled for and only called on CPUs with
+        // `SimdPath::Avx2`'s features.
         unsafe { self.packet_walk::<node::Avx2, K, ANY>(kernel, rays, accept, out) }
     }
 
