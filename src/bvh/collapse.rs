@@ -7,9 +7,10 @@
 //! [`LEAF_TRIANGLES`] triangles becomes a leaf, stored as one [`TriBlock`] (with the
 //! triangles' ids) the kernel tests in one go. A child that would make a bottom node
 //! (at most eight leaves) is kept whole while a larger one can be opened, so bottom
-//! nodes come out full rather than many nodes of two or three leaves. Child boxes
-//! are the binary nodes' boxes, exact in f32 (no quantisation), so the wide tree is
-//! as tight as the binary one. Leaves start at a block boundary; lanes past a leaf's
+//! nodes come out full rather than many nodes of two or three leaves. A node lists
+//! its leaf children first, then larger boxes first (the order `any` walks). Child
+//! boxes are the binary nodes' boxes, exact in f32 (no quantisation), so the wide
+//! tree is as tight as the binary one. Leaves start at a block boundary; lanes past a leaf's
 //! count are padding, with id [`PADDING`].
 //!
 //! A tree primitive can stand for several triangles (triangles with identical boxes
@@ -284,9 +285,17 @@ impl<'a> Collapser<'a> {
             open[n] = self.opens(k + 1);
             n += 1;
         }
-        for slot in 0..n {
-            let k = kids[slot];
-            let child = if open[slot] {
+        // Slot order is the order `any` takes children in (see `Bvh::any`): leaves
+        // first, where a hit ends the walk at once, then larger boxes, which more
+        // rays cross. Closest hits and the nodes' contents do not depend on it.
+        let mut order: [usize; 8] = std::array::from_fn(|i| i);
+        order[..n].sort_by(|&x, &y| {
+            let area = |i: usize| nodes[kids[i] as usize].aabb.half_area();
+            open[x].cmp(&open[y]).then(area(y).total_cmp(&area(x)))
+        });
+        for (slot, &i) in order[..n].iter().enumerate() {
+            let k = kids[i];
+            let child = if open[i] {
                 let c = self.out.nodes.len() as u32;
                 self.out.nodes.push(WideNode::EMPTY);
                 self.work.push((k, c));

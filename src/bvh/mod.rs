@@ -327,7 +327,8 @@ impl Bvh {
     }
 
     /// Some hit in `[tmin, tmax]`: the first one found, children taken in slot
-    /// order (the order the build laid them out in, the same for every ray).
+    /// order (the order the build laid them out in, the same for every ray:
+    /// leaves first, then larger boxes, see `collapse`).
     pub fn any<K: Kernel>(
         &self,
         kernel: K,
@@ -1120,6 +1121,42 @@ mod tests {
         for q in [Fastest, Fast, Medium, High] {
             assert_eq!(q.resolve(Some(1), 1_000_000), q);
             assert_eq!(q.resolve(None, 10), q);
+        }
+    }
+
+    /// `any` takes children in slot order, so the collapse puts leaves first and
+    /// then larger boxes first, on both builders.
+    #[test]
+    fn slots_hold_leaves_first_then_larger_boxes() {
+        let scene = crate::generate::soup(3000, 10.0, 0.4, 5).to_scene();
+        for quality in [BuildQuality::Fastest, BuildQuality::High] {
+            let bvh = Bvh::build(&scene, quality);
+            let (mut inner_seen, mut nodes_with_both) = (0, 0);
+            for node in &bvh.nodes {
+                let p = &node.planes;
+                let mut last: Option<(bool, f32)> = None;
+                for slot in (0..8).filter(|&s| node.valid & (1 << s) != 0) {
+                    let e = [0, 2, 4].map(|a| p[a + 1][slot] - p[a][slot]);
+                    let key = (
+                        node.inner & (1 << slot) != 0,
+                        e[0] * e[1] + e[1] * e[2] + e[2] * e[0],
+                    );
+                    if let Some((inner, area)) = last {
+                        assert!(!inner || key.0, "{quality:?}: a leaf after an inner child");
+                        assert!(
+                            inner != key.0 || area >= key.1 * (1.0 - 1e-5),
+                            "{quality:?}: a larger box later"
+                        );
+                        nodes_with_both += (!inner && key.0) as usize;
+                    }
+                    inner_seen += key.0 as usize;
+                    last = Some(key);
+                }
+            }
+            assert!(
+                inner_seen > 10 && nodes_with_both > 0,
+                "{quality:?}: a deep enough tree"
+            );
         }
     }
 
