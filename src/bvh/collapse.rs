@@ -190,33 +190,64 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
         })
         .collect();
     let mut out = top.out;
-    out.nodes
-        .reserve_exact(parts.iter().map(|p| p.nodes.len()).sum());
-    out.blocks
-        .reserve_exact(parts.iter().map(|p| p.blocks.len()).sum());
-    for (part, &(_, w)) in parts.into_iter().zip(&pending) {
-        // The part's root fills the node reserved for it; its other nodes are
-        // appended, so its node `k >= 1` lands at `base + k - 1`.
-        let base = out.nodes.len() as u32;
-        let block_base = out.blocks.len() as u32;
-        let fix = |mut n: WideNode| {
-            for slot in 0..8 {
-                if n.valid & (1 << slot) == 0 {
-                    continue;
-                }
-                if n.inner & (1 << slot) != 0 {
-                    n.child[slot] += base - 1;
-                } else {
-                    n.child[slot] += block_base;
-                }
+    // Each part's root fills the node reserved for it; its other nodes are
+    // appended, so its node `k >= 1` lands at `base + k - 1`, and its blocks at
+    // `block_base` on. The copies are made in parallel, straight into place.
+    let (mut base, mut block_base) = (out.nodes.len(), out.blocks.len());
+    let mut bases = Vec::with_capacity(parts.len());
+    for part in &parts {
+        bases.push((base as u32, block_base as u32));
+        base += part.nodes.len() - 1;
+        block_base += part.blocks.len();
+    }
+    for ((part, &(_, w)), &(base, block_base)) in parts.iter().zip(&pending).zip(&bases) {
+        out.nodes[w as usize] = rebased(part.nodes[0], base, block_base);
+    }
+    let (nodes, blocks) = (out.nodes.len(), out.blocks.len());
+    out.nodes.reserve_exact(base - nodes);
+    out.blocks.reserve_exact(block_base - blocks);
+    let mut node_rest = &mut out.nodes.spare_capacity_mut()[..base - nodes];
+    let mut block_rest = &mut out.blocks.spare_capacity_mut()[..block_base - blocks];
+    let mut jobs = Vec::with_capacity(parts.len());
+    for (part, &bases) in parts.iter().zip(&bases) {
+        let (n, rest) = std::mem::take(&mut node_rest).split_at_mut(part.nodes.len() - 1);
+        let (b, brest) = std::mem::take(&mut block_rest).split_at_mut(part.blocks.len());
+        (node_rest, block_rest) = (rest, brest);
+        jobs.push((part, n, b, bases));
+    }
+    jobs.into_par_iter()
+        .for_each(|(part, n, b, (base, block_base))| {
+            for (to, &from) in n.iter_mut().zip(&part.nodes[1..]) {
+                to.write(rebased(from, base, block_base));
             }
-            n
-        };
-        out.nodes[w as usize] = fix(part.nodes[0]);
-        out.nodes.extend(part.nodes[1..].iter().map(|&n| fix(n)));
-        out.blocks.extend_from_slice(&part.blocks);
+            for (to, &from) in b.iter_mut().zip(&part.blocks) {
+                to.write(from);
+            }
+        });
+    // SAFETY: the loop above wrote every element of both spare ranges (the
+    // parts' sizes sum to them), and nothing else touched the vectors.
+    unsafe {
+        out.nodes.set_len(base);
+        out.blocks.set_len(block_base);
     }
     out
+}
+
+/// A part's node moved into the whole tree: its inner children's indices shifted
+/// by `base - 1`, its leaves' first blocks by `block_base`.
+#[inline]
+fn rebased(mut n: WideNode, base: u32, block_base: u32) -> WideNode {
+    for slot in 0..8 {
+        if n.valid & (1 << slot) == 0 {
+            continue;
+        }
+        if n.inner & (1 << slot) != 0 {
+            n.child[slot] += base - 1;
+        } else {
+            n.child[slot] += block_base;
+        }
+    }
+    n
 }
 
 impl<'a> Collapser<'a> {
