@@ -313,6 +313,34 @@ fn tiny_scene_matches_brute_force() {
     assert!(check(&s, &r, BuildQuality::Fast) > 100);
 }
 
+/// Slab distances of -∞ (coordinates near f32's limit, `tmin = -∞`, as `--line`
+/// sets): the children entered at -∞ are still taken in order, and the walk ends
+/// (a tie between such a child and an empty slot once lost an entry and left the
+/// walk looping on a stale one).
+#[test]
+fn children_entered_at_minus_infinity_are_walked_and_the_walk_ends() {
+    let tris = (0..12)
+        .map(|i| {
+            let x = -1e38 - i as f32 * 1e37;
+            [
+                Vec3::new(x, -1.0, -1.0),
+                Vec3::new(x, 1.0, -1.0),
+                Vec3::new(x, 0.0, 1.0),
+            ]
+        })
+        .collect();
+    let s = scene(tris);
+    let r = [TraceRay {
+        origin: Vec3::new(3e38, 0.1, 0.2),
+        direction: Vec3::X,
+        tmin: f32::NEG_INFINITY,
+        tmax: f32::INFINITY,
+    }];
+    for quality in [BuildQuality::Fastest, BuildQuality::High] {
+        check(&s, &r, quality);
+    }
+}
+
 #[test]
 fn far_from_origin_matches_brute_force() {
     let tris = soup(1500, 1.0, 0.1, 5)

@@ -319,6 +319,8 @@ impl<'a> Collapser<'a> {
         // Slot order is the order `any` takes children in (see `Bvh::any`): leaves
         // first, where a hit ends the walk at once, then larger boxes, which more
         // rays cross. Closest hits and the nodes' contents do not depend on it.
+        // (A leaf too large for one count field becomes an inner node of leaves,
+        // but keeps its leaf's place.)
         let mut order: [usize; 8] = std::array::from_fn(|i| i);
         order[..n].sort_by(|&x, &y| {
             let area = |i: usize| nodes[kids[i] as usize].aabb.half_area();

@@ -744,8 +744,8 @@ impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
                 let entry = |slot: u32| Entry {
                     child: node.child[slot as usize],
                     count: node.count[slot as usize] as u32,
-                    // In slot order the key is the slot: pushed highest first,
-                    // the entries need no sorting.
+                    // In slot order the key is the slot (the two-child case
+                    // compares it; `places` ignores it).
                     dist: if SLOT_ORDER {
                         slot as f32
                     } else {
@@ -1243,7 +1243,16 @@ mod tests {
     #[test]
     fn placed_children_pop_in_stable_sorted_order() {
         let mut rng = crate::random::SplitMix64::new(11);
-        let values = [0.0, -0.0, 1.0, 1.0, 2.5, f32::INFINITY, 0.5, 3.0];
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            f32::NEG_INFINITY,
+            2.5,
+            f32::INFINITY,
+            0.5,
+            3.0,
+        ];
         for _ in 0..20_000 {
             let mask = (rng.next_u64() & 0xff) as u32;
             let near: [f32; 8] = std::array::from_fn(|_| {

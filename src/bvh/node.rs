@@ -438,12 +438,10 @@ fn avx2_farther(near: &[f32; 8], mask: u32) -> [u32; 8] {
     let in_mask = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(mask as i32), bits), bits);
     // SAFETY: `near` is 8 f32s; the unaligned load reads exactly those.
     let d = unsafe { _mm256_loadu_ps(near.as_ptr()) };
-    // Slots outside `mask` are -∞: never farther than, nor as far as, a slot in it.
-    let d = _mm256_blendv_ps(
-        _mm256_set1_ps(f32::NEG_INFINITY),
-        d,
-        _mm256_castsi256_ps(in_mask),
-    );
+    // Slots outside `mask` are NaN: the ordered compares below never count them
+    // (-∞ would tie with a slot in `mask` whose distance is -∞, which a signed
+    // walk with `tmin = -∞` can produce).
+    let d = _mm256_blendv_ps(_mm256_set1_ps(f32::NAN), d, _mm256_castsi256_ps(in_mask));
     let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
     let mut count = _mm256_setzero_si256();
     for r in 1..8 {
