@@ -10,8 +10,8 @@
 //! nodes come out full rather than many nodes of two or three leaves. A node lists
 //! its leaf children first, then larger boxes first (the order `any` walks). Child
 //! boxes are the binary nodes' boxes, exact in f32 (no quantisation), so the wide
-//! tree is as tight as the binary one. Leaves start at a block boundary; lanes past a leaf's
-//! count are padding, with id [`PADDING`].
+//! tree is as tight as the binary one. Leaves start at a block boundary; lanes
+//! past a leaf's count are padding, with id [`PADDING`].
 //!
 //! A tree primitive can stand for several triangles (triangles with identical boxes
 //! are built as one, see `group_identical` in the parent module); a leaf then holds

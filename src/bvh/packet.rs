@@ -27,7 +27,8 @@ pub fn alike(o0: glam::Vec3, d0: glam::Vec3, o1: glam::Vec3, d1: glam::Vec3, nea
 }
 
 /// A child waiting on the packet's stack: what it is, which rays entered its box,
-/// and the nearest of their entry distances (for `any`, its slot).
+/// and the nearest of their entry distances (which `any`, walking in slot order,
+/// does not read).
 #[derive(Clone, Copy, Debug)]
 struct Entry {
     child: u32,
@@ -166,7 +167,7 @@ impl Bvh {
                         child: node.child[slot],
                         count: node.count[slot] as u32,
                         rays: child_rays[slot],
-                        dist: if ANY { slot as f32 } else { child_near[slot] },
+                        dist: child_near[slot],
                     };
                     if union & (union - 1) == 0 {
                         cur = entry(union.trailing_zeros() as usize);
