@@ -38,6 +38,7 @@ pub mod generate;
 pub mod intersect;
 pub mod output;
 pub mod random;
+pub mod ray;
 pub mod rays;
 pub mod scene;
 pub mod surface;

@@ -5,7 +5,7 @@
 //! rule of [`crate::surface`], so every command answers the same question the same
 //! way.
 
-use crate::bvh::{Bvh, Hit, TraceRay};
+use crate::bvh::{Bvh, Hit};
 use crate::intersect::{KernelKind, Seed, Watertight};
 use crate::output::Query;
 use crate::rays::{Ray, order};
@@ -65,7 +65,7 @@ impl<'a> Tracer<'a> {
     }
 
     pub fn closest(&self, ray: &Ray) -> Option<Hit> {
-        let r = trace_ray(ray);
+        let r = *ray;
         let accept = self.accept(ray.direction);
         match self.kernel {
             KernelKind::Watertight => self.bvh.closest(Watertight, &r, accept),
@@ -74,7 +74,7 @@ impl<'a> Tracer<'a> {
     }
 
     pub fn any(&self, ray: &Ray) -> Option<Hit> {
-        let r = trace_ray(ray);
+        let r = *ray;
         let accept = self.accept(ray.direction);
         match self.kernel {
             KernelKind::Watertight => self.bvh.any(Watertight, &r, accept),
@@ -133,17 +133,8 @@ impl<'a> Tracer<'a> {
 
     fn many(&self, rays: &[Ray], out: &mut [Option<Hit>], any: bool) {
         const GROUP: usize = 64;
-        let mut trs = [TraceRay {
-            origin: glam::Vec3::ZERO,
-            direction: glam::Vec3::Z,
-            tmin: 0.0,
-            tmax: 0.0,
-        }; GROUP];
         for (rs, os) in rays.chunks(GROUP).zip(out.chunks_mut(GROUP)) {
-            for (t, r) in trs.iter_mut().zip(rs) {
-                *t = trace_ray(r);
-            }
-            let trs = &trs[..rs.len()];
+            let trs = rs;
             // Culling looks at each hit's triangle against the ray it belongs to;
             // with no culling one `accept` serves the whole group.
             if self.cull != Cull::None {
@@ -164,7 +155,7 @@ impl<'a> Tracer<'a> {
     }
 
     pub fn all(&self, ray: &Ray, out: &mut Vec<Hit>) {
-        let r = trace_ray(ray);
+        let r = *ray;
         let accept = self.accept(ray.direction);
         match self.kernel {
             KernelKind::Watertight => self.bvh.all(Watertight, &r, accept, out),
@@ -174,7 +165,7 @@ impl<'a> Tracer<'a> {
 
     /// Surface crossings (culling does not apply: a crossing is a crossing).
     pub fn count(&self, ray: &Ray, scratch: &mut Vec<Hit>) -> u32 {
-        let r = trace_ray(ray);
+        let r = *ray;
         match self.kernel {
             KernelKind::Watertight => self.bvh.all(Watertight, &r, |_| true, scratch),
             KernelKind::Seed => self.bvh.all(Seed, &r, |_| true, scratch),
@@ -193,14 +184,5 @@ impl<'a> Tracer<'a> {
             }
             Query::Count => Traced::Count(self.count(ray, &mut Vec::new())),
         }
-    }
-}
-
-pub fn trace_ray(ray: &Ray) -> TraceRay {
-    TraceRay {
-        origin: ray.origin,
-        direction: ray.direction,
-        tmin: ray.tmin,
-        tmax: ray.tmax,
     }
 }

@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 use raypick::bvh::packet::PACKET;
-use raypick::bvh::{BuildQuality, Bvh, Hit, SimdPath, TraceRay, brute};
+use raypick::bvh::{BuildQuality, Bvh, Hit, SimdPath, Ray, brute};
 use raypick::intersect::{Seed, Watertight};
 use raypick::random::SplitMix64;
 use raypick::scene::{Part, Scene, TriangleSource};
@@ -45,14 +45,14 @@ fn soup(n: usize, scale: f32, size: f32, seed: u64) -> Vec<[Vec3; 3]> {
 
 /// Rays from outside the unit-ish box at `scale` towards random points inside, plus
 /// axis-parallel rays with zero and negative-zero components.
-fn rays(n: usize, scale: f32, seed: u64) -> Vec<TraceRay> {
+fn rays(n: usize, scale: f32, seed: u64) -> Vec<Ray> {
     let mut rng = SplitMix64::new(seed);
     let mut out = Vec::new();
     for i in 0..n {
         let o = (Vec3::splat(0.5) + rng.unit_vector() * 1.5) * scale;
         let t = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * scale;
         let d = (t - o).normalize();
-        out.push(TraceRay {
+        out.push(Ray {
             origin: o,
             direction: d,
             tmin: 0.0,
@@ -64,7 +64,7 @@ fn rays(n: usize, scale: f32, seed: u64) -> Vec<TraceRay> {
         d[axis] = if i % 2 == 0 { 1.0 } else { -1.0 };
         let mut o = t;
         o[axis] = if i % 2 == 0 { -scale } else { 2.0 * scale };
-        out.push(TraceRay {
+        out.push(Ray {
             origin: o,
             direction: d,
             tmin: 0.0,
@@ -85,7 +85,7 @@ fn paths() -> Vec<SimdPath> {
 }
 
 /// Checks every query on every path against brute force; returns the number of hits.
-fn check(scene: &Scene, rays: &[TraceRay], quality: BuildQuality) -> usize {
+fn check(scene: &Scene, rays: &[Ray], quality: BuildQuality) -> usize {
     let mut bvh = Bvh::build(scene, quality);
     let mut hits = 0;
     let mut all_b = Vec::new();
@@ -130,10 +130,10 @@ fn check(scene: &Scene, rays: &[TraceRay], quality: BuildQuality) -> usize {
 
 /// `closest_many` and `any_many` (lockstep groups, packets for coherent groups) give
 /// exactly the per-ray answers, on every path, and with culling through `accept`.
-fn check_batches(bvh: &mut Bvh, rays: &[TraceRay]) {
+fn check_batches(bvh: &mut Bvh, rays: &[Ray]) {
     let odd = |t: u32| t % 2 == 1;
     // Each batch answer against the per-ray answer.
-    let same = |what: &str, out: &[Option<Hit>], one: &dyn Fn(&TraceRay) -> Option<Hit>| {
+    let same = |what: &str, out: &[Option<Hit>], one: &dyn Fn(&Ray) -> Option<Hit>| {
         for (k, (ray, got)) in rays.iter().zip(out).enumerate() {
             assert_eq!(*got, one(ray), "{what}, ray {k}");
         }
@@ -162,7 +162,7 @@ fn check_batches(bvh: &mut Bvh, rays: &[TraceRay]) {
 }
 
 /// Pinhole and orthographic camera rays: coherent groups take the packet path.
-fn camera_rays(n: usize, eye: Vec3, ortho: bool) -> Vec<TraceRay> {
+fn camera_rays(n: usize, eye: Vec3, ortho: bool) -> Vec<Ray> {
     let target = Vec3::splat(0.5);
     let fwd = (target - eye).normalize();
     let up = if fwd.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
@@ -180,7 +180,7 @@ fn camera_rays(n: usize, eye: Vec3, ortho: bool) -> Vec<TraceRay> {
             } else {
                 (eye, (fwd + (right * x + up * y) * 0.1).normalize())
             };
-            out.push(TraceRay {
+            out.push(Ray {
                 origin,
                 direction,
                 tmin: 0.0,
@@ -271,7 +271,7 @@ fn a_leaf_larger_than_a_node_can_count_is_split() {
     let s = scene(tris);
     let bvh = Bvh::build(&s, BuildQuality::Fastest);
     assert_eq!(bvh.len(), 70_001);
-    let ray = TraceRay {
+    let ray = Ray {
         origin: Vec3::new(0.25, 0.25, 1.0),
         direction: Vec3::new(0.0, 0.0, -1.0),
         tmin: 0.0,
@@ -282,7 +282,7 @@ fn a_leaf_larger_than_a_node_can_count_is_split() {
     assert_eq!(out.len(), 70_000);
     let h = bvh.closest(Watertight, &ray, |t| t == 69_999).expect("hit");
     assert_eq!(h.triangle, 69_999);
-    let far = TraceRay {
+    let far = Ray {
         origin: Vec3::new(3.25, 0.25, 1.0),
         ..ray
     };
@@ -330,7 +330,7 @@ fn children_entered_at_minus_infinity_are_walked_and_the_walk_ends() {
         })
         .collect();
     let s = scene(tris);
-    let r = [TraceRay {
+    let r = [Ray {
         origin: Vec3::new(3e38, 0.1, 0.2),
         direction: Vec3::X,
         tmin: f32::NEG_INFINITY,
@@ -348,7 +348,7 @@ fn far_from_origin_matches_brute_force() {
         .map(|t| t.map(|p| p + Vec3::new(1e4, -3e3, 5e2)))
         .collect();
     let s = scene(tris);
-    let r: Vec<TraceRay> = rays(300, 1.0, 6)
+    let r: Vec<Ray> = rays(300, 1.0, 6)
         .into_iter()
         .map(|mut r| {
             r.origin += Vec3::new(1e4, -3e3, 5e2);
@@ -382,7 +382,7 @@ fn axis_parallel_rays_hit_a_flat_grid() {
             (rng.f32(), rng.f32())
         };
         for d in [Vec3::new(-0.0, -1.0, -0.0), Vec3::new(0.0, 1.0, 0.0)] {
-            r.push(TraceRay {
+            r.push(Ray {
                 origin: Vec3::new(x, 0.25 - d.y, z),
                 direction: d,
                 tmin: 0.0,
@@ -400,13 +400,13 @@ fn hits_exactly_at_tmax_and_tmin_count() {
     let mut r = Vec::new();
     for ray in rays(300, 1.0, 12) {
         if let Some(h) = brute::closest(Watertight, &s, &ray) {
-            r.push(TraceRay { tmax: h.t, ..ray });
-            r.push(TraceRay { tmin: h.t, ..ray });
-            r.push(TraceRay {
+            r.push(Ray { tmax: h.t, ..ray });
+            r.push(Ray { tmin: h.t, ..ray });
+            r.push(Ray {
                 tmax: f32::from_bits(h.t.to_bits() - 1),
                 ..ray
             });
-            r.push(TraceRay {
+            r.push(Ray {
                 tmin: -f32::INFINITY,
                 origin: ray.origin + ray.direction * (h.t * 0.5),
                 ..ray
@@ -436,13 +436,13 @@ fn coincident_triangles_build_and_trace() {
     let s = scene(vec![t; 10_000]);
     let mut bvh = Bvh::build(&s, BuildQuality::Fast);
     assert_eq!(bvh.len(), 10_000);
-    let ray = TraceRay {
+    let ray = Ray {
         origin: Vec3::new(0.25, 0.25, 1.0),
         direction: Vec3::new(0.0, 0.0, -1.0),
         tmin: 0.0,
         tmax: f32::INFINITY,
     };
-    let miss = TraceRay {
+    let miss = Ray {
         origin: Vec3::new(0.75, 0.75, 1.0),
         ..ray
     };
@@ -464,7 +464,7 @@ fn coincident_triangles_build_and_trace() {
 
 #[test]
 fn empty_and_degenerate_scenes_miss() {
-    let ray = TraceRay {
+    let ray = Ray {
         origin: Vec3::ZERO,
         direction: Vec3::X,
         tmin: 0.0,

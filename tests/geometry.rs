@@ -4,11 +4,11 @@
 //! ../shared/HAZARDS.md, each as a regression test named after what broke.
 
 use glam::{DVec3, Vec3};
-use raypick::bvh::{self, BuildQuality, Bvh, Hit, TraceRay};
+use raypick::bvh::{self, BuildQuality, Bvh, Hit, Ray};
 use raypick::generate::{self, Mesh};
 use raypick::intersect::{Kernel, KernelKind, Seed, TriangleHit, Watertight};
 use raypick::random::SplitMix64;
-use raypick::rays::{Ray, RayDefaults, make_ray};
+use raypick::rays::{RayDefaults, make_ray};
 use raypick::scene::Scene;
 use raypick::trace::Tracer;
 
@@ -211,7 +211,7 @@ fn random_scene(seed: u64, n: usize) -> Scene {
     m.to_scene()
 }
 
-fn random_rays(seed: u64, n: usize) -> Vec<TraceRay> {
+fn random_rays(seed: u64, n: usize) -> Vec<Ray> {
     let mut rng = SplitMix64::new(seed);
     (0..n)
         .map(|i| {
@@ -234,7 +234,7 @@ fn random_rays(seed: u64, n: usize) -> Vec<TraceRay> {
                 &RayDefaults::default(),
             )
             .expect("valid ray");
-            TraceRay {
+            Ray {
                 origin: ray.origin,
                 direction: ray.direction,
                 tmin: 0.0,
@@ -244,7 +244,7 @@ fn random_rays(seed: u64, n: usize) -> Vec<TraceRay> {
         .collect()
 }
 
-fn check_against_brute<K: Kernel>(k: K, scene: &Scene, bvh: &Bvh, rays: &[TraceRay]) {
+fn check_against_brute<K: Kernel>(k: K, scene: &Scene, bvh: &Bvh, rays: &[Ray]) {
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for (i, r) in rays.iter().enumerate() {
         bvh::brute::all(k, scene, r, &mut b);
@@ -419,7 +419,7 @@ fn regression_negative_zero_direction_does_not_miss_everything() {
     )
     .unwrap();
     assert!(tracer.closest(&ray).is_some());
-    let raw = TraceRay {
+    let raw = Ray {
         origin: Vec3::new(0.3, 1.0, 0.3),
         direction: Vec3::new(-0.0, -1.0, -0.0),
         tmin: 0.0,
@@ -438,7 +438,7 @@ fn regression_axis_parallel_rays_on_a_flat_grid_never_miss() {
     let mut rng = SplitMix64::new(5);
     for _ in 0..100_000 {
         let (x, z) = (rng.f32(), rng.f32());
-        let r = TraceRay {
+        let r = Ray {
             origin: Vec3::new(x, 1.0, z),
             direction: -Vec3::Y,
             tmin: 0.0,
@@ -473,7 +473,7 @@ fn regression_tiny_scenes_and_near_hits_are_not_clamped() {
     // A ray starting 1e-6 above a unit-scale surface.
     let grid = grid_scene(4, 1.0);
     let bvh = Bvh::build(&grid, BuildQuality::Fast);
-    let r = TraceRay {
+    let r = Ray {
         origin: Vec3::new(0.3, 1e-6, 0.3),
         direction: -Vec3::Y,
         tmin: 0.0,
@@ -487,7 +487,7 @@ fn regression_tiny_scenes_and_near_hits_are_not_clamped() {
 fn regression_hits_exactly_at_tmax_are_kept() {
     let scene = grid_scene(4, 1.0);
     let bvh = Bvh::build(&scene, BuildQuality::Fast);
-    let r = TraceRay {
+    let r = Ray {
         origin: Vec3::new(0.3, 2.0, 0.3),
         direction: -Vec3::Y,
         tmin: 0.0,
@@ -497,12 +497,12 @@ fn regression_hits_exactly_at_tmax_are_kept() {
         bvh.closest(Watertight, &r, |_| true).map(|h| h.t),
         Some(2.0)
     );
-    let r = TraceRay {
+    let r = Ray {
         tmax: 1.999_999,
         ..r
     };
     assert!(bvh.closest(Watertight, &r, |_| true).is_none());
-    let r = TraceRay {
+    let r = Ray {
         tmin: 2.0,
         tmax: 2.0,
         ..r
@@ -554,7 +554,7 @@ fn regression_many_coincident_triangles_build_without_stack_overflow() {
     }
     scene.finish();
     let bvh = Bvh::build(&scene, BuildQuality::Fast);
-    let r = TraceRay {
+    let r = Ray {
         origin: Vec3::new(0.2, 0.2, 1.0),
         direction: -Vec3::Z,
         tmin: 0.0,
@@ -572,7 +572,7 @@ fn empty_and_all_degenerate_scenes_miss_everything() {
     let scene = Mesh::default().to_scene();
     let bvh = Bvh::build(&scene, BuildQuality::Fast);
     assert!(bvh.is_empty());
-    let r = TraceRay {
+    let r = Ray {
         origin: Vec3::ZERO,
         direction: Vec3::Z,
         tmin: 0.0,

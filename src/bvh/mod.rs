@@ -18,6 +18,7 @@
 //! tree.
 
 use crate::intersect::{Kernel, TriBlock, TriangleHit};
+pub use crate::ray::Ray;
 use crate::scene::Scene;
 pub mod collapse;
 pub mod node;
@@ -108,15 +109,6 @@ fn prefetch_child(bvh: &Bvh, child: u32, leaf: bool) {
     let block = bvh.blocks.as_ptr().wrapping_add(child as usize) as *const u8;
     let p = std::hint::select_unpredictable(leaf, block, node);
     prefetch::<{ lines::<WideNode>() }>(p);
-}
-
-/// A ray as the BVH traverses it: unit direction, inclusive `[tmin, tmax]`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TraceRay {
-    pub origin: Vec3,
-    pub direction: Vec3,
-    pub tmin: f32,
-    pub tmax: f32,
 }
 
 /// The built tree and the triangles in tree order.
@@ -320,7 +312,7 @@ impl Bvh {
     pub fn closest<K: Kernel>(
         &self,
         kernel: K,
-        ray: &TraceRay,
+        ray: &Ray,
         accept: impl Fn(u32) -> bool,
     ) -> Option<Hit> {
         self.one::<K, false>(kernel, ray, &accept)
@@ -332,7 +324,7 @@ impl Bvh {
     pub fn any<K: Kernel>(
         &self,
         kernel: K,
-        ray: &TraceRay,
+        ray: &Ray,
         accept: impl Fn(u32) -> bool,
     ) -> Option<Hit> {
         self.one::<K, true>(kernel, ray, &accept)
@@ -344,7 +336,7 @@ impl Bvh {
     pub fn closest_many<K: Kernel>(
         &self,
         kernel: K,
-        rays: &[TraceRay],
+        rays: &[Ray],
         accept: impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
@@ -357,7 +349,7 @@ impl Bvh {
     pub fn any_many<K: Kernel>(
         &self,
         kernel: K,
-        rays: &[TraceRay],
+        rays: &[Ray],
         accept: impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
@@ -388,7 +380,7 @@ impl Bvh {
     fn one<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        ray: &TraceRay,
+        ray: &Ray,
         accept: &impl Fn(u32) -> bool,
     ) -> Option<Hit> {
         let p = kernel.prepare(ray.origin, ray.direction);
@@ -406,7 +398,7 @@ impl Bvh {
     fn many<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay],
+        rays: &[Ray],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
@@ -417,7 +409,7 @@ impl Bvh {
         let (mut run, mut at) = (0, 0);
         for rs in rays.chunks(packet::PACKET) {
             let end = at + rs.len();
-            if let Ok(rs) = <&[TraceRay; packet::PACKET]>::try_from(rs)
+            if let Ok(rs) = <&[Ray; packet::PACKET]>::try_from(rs)
                 && self.coherent(rs)
             {
                 let (before, os) = (&rays[run..at], &mut out[run..at]);
@@ -436,7 +428,7 @@ impl Bvh {
     fn stream<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay],
+        rays: &[Ray],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
         lanes: &mut Option<Lanes<K, ANY>>,
@@ -468,7 +460,7 @@ impl Bvh {
     fn stream_avx2<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay],
+        rays: &[Ray],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
         lanes: &mut Lanes<K, ANY>,
@@ -491,7 +483,7 @@ impl Bvh {
     unsafe fn walk_stream<T: ChildTest, K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay],
+        rays: &[Ray],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
         lanes: &mut Lanes<K, ANY>,
@@ -552,7 +544,7 @@ impl Bvh {
     pub fn all<K: Kernel>(
         &self,
         kernel: K,
-        ray: &TraceRay,
+        ray: &Ray,
         accept: impl Fn(u32) -> bool,
         out: &mut Vec<Hit>,
     ) {
@@ -576,7 +568,7 @@ impl Bvh {
     #[inline(always)]
     fn traverse<const SLOT_ORDER: bool>(
         &self,
-        ray: &TraceRay,
+        ray: &Ray,
         tmax: &mut f32,
         visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
@@ -606,7 +598,7 @@ impl Bvh {
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
     fn traverse_avx2<const SIGNED: bool, const SLOT_ORDER: bool>(
         &self,
-        ray: &TraceRay,
+        ray: &Ray,
         tmax: &mut f32,
         visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
@@ -622,7 +614,7 @@ impl Bvh {
     #[inline(always)]
     unsafe fn walk<T: ChildTest, const SIGNED: bool, const SLOT_ORDER: bool>(
         &self,
-        ray: &TraceRay,
+        ray: &Ray,
         tmax: &mut f32,
         mut visit: impl FnMut(u32, u32, &mut f32) -> bool,
     ) {
@@ -645,7 +637,7 @@ struct Lanes<K: Kernel, const ANY: bool> {
 
 impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
     fn new(kernel: K) -> Self {
-        let idle = TraceRay {
+        let idle = Ray {
             origin: Vec3::ZERO,
             direction: Vec3::Z,
             tmin: 0.0,
@@ -662,7 +654,7 @@ impl<K: Kernel, const ANY: bool> Lanes<K, ANY> {
 
     /// Starts lane `l` on ray `i`, `ray`.
     #[inline(always)]
-    fn start(&mut self, l: usize, i: usize, ray: &TraceRay, kernel: K) {
+    fn start(&mut self, l: usize, i: usize, ray: &Ray, kernel: K) {
         (self.idx[l], self.tmax[l], self.hits[l]) = (i, ray.tmax, None);
         self.ws[l].reset(ray, ray.tmax);
         self.p[l] = kernel.prepare(ray.origin, ray.direction);
@@ -687,7 +679,7 @@ struct Walker<const SIGNED: bool, const SLOT_ORDER: bool> {
 
 impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
     #[inline(always)]
-    fn new(ray: &TraceRay, tmax: f32) -> Self {
+    fn new(ray: &Ray, tmax: f32) -> Self {
         let (r, limit, cur) = Self::start(ray, tmax);
         Walker {
             r,
@@ -700,7 +692,7 @@ impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
 
     /// Starts the walk of another ray, keeping the stack's allocation.
     #[inline(always)]
-    fn reset(&mut self, ray: &TraceRay, tmax: f32) {
+    fn reset(&mut self, ray: &Ray, tmax: f32) {
         (self.r, self.limit, self.cur) = Self::start(ray, tmax);
         self.stack.clear();
     }
@@ -708,7 +700,7 @@ impl<const SIGNED: bool, const SLOT_ORDER: bool> Walker<SIGNED, SLOT_ORDER> {
     /// A walk's starting state: the ray's constants, the limit for `tmax`, and
     /// the root as the current entry.
     #[inline(always)]
-    fn start(ray: &TraceRay, tmax: f32) -> (RayConsts, f32, Entry) {
+    fn start(ray: &Ray, tmax: f32) -> (RayConsts, f32, Entry) {
         let root = Entry {
             child: 0,
             count: 0,
@@ -1076,13 +1068,13 @@ pub fn sort_and_dedupe(hits: &mut Vec<Hit>) {
 pub mod brute {
     use super::*;
 
-    pub fn closest<K: Kernel>(kernel: K, scene: &Scene, ray: &TraceRay) -> Option<Hit> {
+    pub fn closest<K: Kernel>(kernel: K, scene: &Scene, ray: &Ray) -> Option<Hit> {
         let mut hits = Vec::new();
         all(kernel, scene, ray, &mut hits);
         hits.first().copied()
     }
 
-    pub fn all<K: Kernel>(kernel: K, scene: &Scene, ray: &TraceRay, out: &mut Vec<Hit>) {
+    pub fn all<K: Kernel>(kernel: K, scene: &Scene, ray: &Ray, out: &mut Vec<Hit>) {
         out.clear();
         let p = kernel.prepare(ray.origin, ray.direction);
         for (i, tri) in scene.triangles.iter().enumerate() {

@@ -12,7 +12,7 @@
 //! the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
-use super::{Bvh, Hit, Stack, StackEntry, TraceRay, places};
+use super::{Bvh, Hit, Stack, StackEntry, Ray, places};
 use crate::intersect::Kernel;
 
 /// Rays per packet.
@@ -51,7 +51,7 @@ impl Bvh {
     /// `tmin >= 0`, directions within about 6° of the first, and origins together
     /// (the same point, or within 2% of the scene's size, as an orthographic
     /// camera's neighbouring pixels are).
-    pub fn coherent(&self, rays: &[TraceRay; PACKET]) -> bool {
+    pub fn coherent(&self, rays: &[Ray; PACKET]) -> bool {
         let Some(root) = self.nodes.first() else {
             return false;
         };
@@ -76,7 +76,7 @@ impl Bvh {
     pub(super) fn packet<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay; PACKET],
+        rays: &[Ray; PACKET],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
@@ -97,7 +97,7 @@ impl Bvh {
     fn packet_avx2<K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay; PACKET],
+        rays: &[Ray; PACKET],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
@@ -123,7 +123,7 @@ impl Bvh {
     unsafe fn packet_walk<T: ChildTest, K: Kernel, const ANY: bool>(
         &self,
         kernel: K,
-        rays: &[TraceRay; PACKET],
+        rays: &[Ray; PACKET],
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {

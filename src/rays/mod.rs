@@ -18,14 +18,7 @@ use glam::Vec3;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
-/// A validated ray: finite origin, unit direction, `tmin <= tmax`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ray {
-    pub origin: Vec3,
-    pub direction: Vec3,
-    pub tmin: f32,
-    pub tmax: f32,
-}
+pub use crate::ray::Ray;
 
 /// The user's id for a ray, kept as JSON text so it is echoed exactly.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -164,6 +164,16 @@ impl Bounds {
 }
 
 impl Scene {
+    /// World-space vertices of every triangle, in load order (triangle ids index it).
+    pub fn triangles(&self) -> &[[Vec3; 3]] {
+        &self.triangles
+    }
+
+    /// Per triangle: whether it can be hit (finite vertices, non-zero area).
+    pub fn valid(&self) -> &[bool] {
+        &self.valid
+    }
+
     /// Loads OBJ or glTF by extension (`.obj`, `.gltf`, `.glb`), or by sniffing.
     pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, crate::Error> {
         let ext = path
