@@ -174,6 +174,41 @@ impl Scene {
         &self.valid
     }
 
+    /// Per triangle: its part and its face in the source file.
+    pub fn sources(&self) -> &[TriangleSource] {
+        &self.sources
+    }
+
+    /// The parts (mesh, primitive, node, instance, material) triangles come from.
+    pub fn parts(&self) -> &[Part] {
+        &self.parts
+    }
+
+    /// The per-vertex attribute streams, in load order.
+    pub fn attributes(&self) -> &[Attribute] {
+        &self.attributes
+    }
+
+    /// Names and counts for `info`.
+    pub fn tables(&self) -> &Tables {
+        &self.tables
+    }
+
+    /// Cameras found in the file.
+    pub fn cameras(&self) -> &[SceneCamera] {
+        &self.cameras
+    }
+
+    /// What the loader did not turn into hittable triangles.
+    pub fn skipped(&self) -> &Skipped {
+        &self.skipped
+    }
+
+    /// What the loader warns about, in words.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
     /// Loads OBJ or glTF by extension (`.obj`, `.gltf`, `.glb`), or by sniffing.
     pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, crate::Error> {
         let ext = path
