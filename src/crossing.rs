@@ -99,8 +99,8 @@ fn connected_groups(cluster: &[Hit], scene: &Scene) -> Vec<Vec<usize>> {
 
 /// True when both hits lie on vertices their triangles share.
 fn same_point(a: &Hit, b: &Hit, scene: &Scene) -> bool {
-    let ta = &scene.triangles[a.triangle as usize];
-    let tb = &scene.triangles[b.triangle as usize];
+    let ta = &scene.triangles()[a.triangle as usize];
+    let tb = &scene.triangles()[b.triangle as usize];
     on_shared(a, ta, tb) && on_shared(b, tb, ta)
 }
 
@@ -139,7 +139,8 @@ fn signed_turn(hit: &Hit, scene: &Scene, d: Vec3) -> f64 {
         1 => 0.5,
         _ => {
             let corner = w.iter().position(|x| !on_edge(x)).unwrap_or(0);
-            corner_angle(&scene.triangles[hit.triangle as usize], corner, d) / std::f64::consts::TAU
+            corner_angle(&scene.triangles()[hit.triangle as usize], corner, d)
+                / std::f64::consts::TAU
         }
     };
     sign * fraction

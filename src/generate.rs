@@ -5,7 +5,7 @@
 //! both come from here, seeded, without files.
 
 use crate::random::SplitMix64;
-use crate::scene::{NONE, Part, Scene, TriangleSource};
+use crate::scene::{Part, Scene, SceneBuilder, TriangleSource};
 use glam::{DVec3, Vec3};
 use std::collections::HashMap;
 
@@ -19,15 +19,10 @@ pub struct Mesh {
 impl Mesh {
     /// A single-part scene of this mesh (one OBJ-like mesh, no attributes).
     pub fn to_scene(&self) -> Scene {
-        let mut scene = Scene::default();
-        scene.parts.push(Part {
-            mesh: 0,
-            primitive: 0,
-            node: NONE,
-            instance: 0,
-            material: NONE,
-            mirrored: false,
-        });
+        let mut scene = SceneBuilder {
+            parts: vec![Part::single()],
+            ..SceneBuilder::default()
+        };
         scene.tables.mesh_names.push(Some("generated".into()));
         scene.tables.vertices = self.positions.len();
         scene.tables.primitives = 1;
@@ -38,8 +33,7 @@ impl Mesh {
                 face: face as u32,
             });
         }
-        scene.finish();
-        scene
+        scene.finish().expect("one part, one source per triangle")
     }
 
     /// Wavefront OBJ text (1-based indices, counter-clockwise faces).

@@ -49,7 +49,7 @@ impl AttributeSet {
         let mut names: Vec<&str> = vec!["normal"];
         names.extend(
             scene
-                .attributes
+                .attributes()
                 .iter()
                 .map(|a| a.name.as_str())
                 .filter(|n| *n != "normal"),
@@ -62,17 +62,17 @@ impl AttributeSet {
     pub fn named(scene: &Scene, names: &[&str]) -> Result<AttributeSet, String> {
         let mut entries = Vec::new();
         for name in names {
-            let found = scene.attributes.iter().position(|a| a.name == *name);
+            let found = scene.attributes().iter().position(|a| a.name == *name);
             match (found, *name) {
                 (Some(i), _) => {
-                    entries.push((name.to_string(), scene.attributes[i].components, Some(i)))
+                    entries.push((name.to_string(), scene.attributes()[i].components, Some(i)))
                 }
                 (None, "normal") => entries.push(("normal".to_string(), 3, None)),
                 (None, _) => {
                     let have: Vec<&str> = std::iter::once("normal")
                         .chain(
                             scene
-                                .attributes
+                                .attributes()
                                 .iter()
                                 .map(|a| a.name.as_str())
                                 .filter(|n| *n != "normal"),
@@ -91,7 +91,7 @@ impl AttributeSet {
 
 /// True when the ray with direction `d` sees the front side of `triangle`.
 pub fn front_facing(scene: &Scene, triangle: u32, d: Vec3) -> bool {
-    let [a, b, c] = scene.triangles[triangle as usize];
+    let [a, b, c] = scene.triangles()[triangle as usize];
     let n = (b - a).cross(c - a);
     let ccw = d.dot(n) < 0.0;
     ccw != scene.part_of(triangle).mirrored
@@ -100,7 +100,7 @@ pub fn front_facing(scene: &Scene, triangle: u32, d: Vec3) -> bool {
 /// Unit normal of the front side (world space), computed in f64 so thin triangles
 /// still get a unit vector.
 pub fn geometric_normal(scene: &Scene, triangle: u32) -> Vec3 {
-    let [a, b, c] = scene.triangles[triangle as usize].map(|p| p.as_dvec3());
+    let [a, b, c] = scene.triangles()[triangle as usize].map(|p| p.as_dvec3());
     let n: DVec3 = (b - a).cross(c - a).normalize_or_zero();
     let n = if scene.part_of(triangle).mirrored {
         -n
@@ -113,11 +113,11 @@ pub fn geometric_normal(scene: &Scene, triangle: u32) -> Vec3 {
 /// Evaluates a BVH hit into a [`SurfaceHit`].
 pub fn evaluate(scene: &Scene, hit: &Hit, direction: Vec3, attrs: &AttributeSet) -> SurfaceHit {
     let tri = hit.triangle;
-    let [a, b, c] = scene.triangles[tri as usize];
+    let [a, b, c] = scene.triangles()[tri as usize];
     let w = 1.0 - hit.u - hit.v;
     let position = a * w + b * hit.u + c * hit.v;
-    let src = scene.sources[tri as usize];
-    let part = &scene.parts[src.part as usize];
+    let src = scene.sources()[tri as usize];
+    let part = &scene.parts()[src.part as usize];
     let ng = geometric_normal(scene, tri);
     let attributes = attrs
         .entries
@@ -153,7 +153,7 @@ fn pad(v: Vec3) -> [f32; 4] {
 /// triangle has no such attribute. A normal that interpolates to zero falls back to
 /// the geometric normal (the caller's `or_else`).
 fn interpolate(scene: &Scene, attribute: usize, hit: &Hit) -> Option<[f32; 4]> {
-    let attr = &scene.attributes[attribute];
+    let attr = &scene.attributes()[attribute];
     let corners = attr.corners.get(hit.triangle as usize)?;
     if corners.contains(&NONE) {
         return None;

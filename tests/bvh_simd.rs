@@ -9,27 +9,13 @@
 
 use glam::Vec3;
 use raypick::bvh::packet::PACKET;
-use raypick::bvh::{BuildQuality, Bvh, Hit, SimdPath, Ray, brute};
+use raypick::bvh::{BuildQuality, Bvh, Hit, Ray, SimdPath, brute};
 use raypick::intersect::{Seed, Watertight};
 use raypick::random::SplitMix64;
-use raypick::scene::{Part, Scene, TriangleSource};
+use raypick::scene::Scene;
 
 fn scene(triangles: Vec<[Vec3; 3]>) -> Scene {
-    let mut s = Scene {
-        sources: vec![TriangleSource { part: 0, face: 0 }; triangles.len()],
-        parts: vec![Part {
-            mesh: 0,
-            primitive: 0,
-            node: u32::MAX,
-            instance: 0,
-            material: u32::MAX,
-            mirrored: false,
-        }],
-        triangles,
-        ..Scene::default()
-    };
-    s.finish();
-    s
+    Scene::from_triangles(triangles)
 }
 
 fn soup(n: usize, scale: f32, size: f32, seed: u64) -> Vec<[Vec3; 3]> {

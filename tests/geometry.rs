@@ -522,7 +522,7 @@ fn regression_non_finite_triangles_are_dropped_not_built() {
     m.triangles.push([a, 0, 1]);
     m.triangles.push([b, 0, 1]);
     let scene = m.to_scene();
-    assert_eq!(scene.skipped.degenerate, 2);
+    assert_eq!(scene.skipped().degenerate, 2);
     let bvh = Bvh::build(&scene, BuildQuality::Fast);
     assert_eq!(bvh.len(), 80);
     let tracer = Tracer::new(&scene, &bvh);
@@ -536,23 +536,7 @@ fn regression_non_finite_triangles_are_dropped_not_built() {
 #[test]
 fn regression_many_coincident_triangles_build_without_stack_overflow() {
     let tri = [Vec3::ZERO, Vec3::X, Vec3::Y];
-    let mut scene = Scene::default();
-    scene.parts.push(raypick::scene::Part {
-        mesh: 0,
-        primitive: 0,
-        node: raypick::scene::NONE,
-        instance: 0,
-        material: raypick::scene::NONE,
-        mirrored: false,
-    });
-    scene.tables.mesh_names.push(None);
-    for face in 0..100_000u32 {
-        scene.triangles.push(tri);
-        scene
-            .sources
-            .push(raypick::scene::TriangleSource { part: 0, face });
-    }
-    scene.finish();
+    let scene = Scene::from_triangles(vec![tri; 100_000]);
     let bvh = Bvh::build(&scene, BuildQuality::Fast);
     let r = Ray {
         origin: Vec3::new(0.2, 0.2, 1.0),
@@ -584,8 +568,8 @@ fn empty_and_all_degenerate_scenes_miss_everything() {
         triangles: vec![[0, 1, 2]],
     }
     .to_scene();
-    assert_eq!(flat.skipped.degenerate, 1);
-    assert!(flat.warnings.iter().any(|w| w.contains("degenerate")));
+    assert_eq!(flat.skipped().degenerate, 1);
+    assert!(flat.warnings().iter().any(|w| w.contains("degenerate")));
     assert!(Bvh::build(&flat, BuildQuality::Fast).is_empty());
 }
 

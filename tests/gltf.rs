@@ -147,11 +147,11 @@ fn fixture_samples_load_with_the_triangle_counts_of_their_files() {
     ];
     for (file, triangles, instances) in table {
         let s = load(file);
-        assert_eq!(s.triangles.len(), *triangles, "{file}: triangles");
-        assert_eq!(s.tables.instances, *instances, "{file}: instances");
-        assert_eq!(s.sources.len(), s.triangles.len(), "{file}");
-        for a in &s.attributes {
-            assert_eq!(a.corners.len(), s.triangles.len(), "{file}: {}", a.name);
+        assert_eq!(s.triangles().len(), *triangles, "{file}: triangles");
+        assert_eq!(s.tables().instances, *instances, "{file}: instances");
+        assert_eq!(s.sources().len(), s.triangles().len(), "{file}");
+        for a in s.attributes() {
+            assert_eq!(a.corners.len(), s.triangles().len(), "{file}: {}", a.name);
         }
     }
 }
@@ -184,11 +184,11 @@ fn asset_generator_primitive_modes() {
             "gltf/AssetGenerator-Mesh_PrimitiveMode/Mesh_PrimitiveMode/Mesh_PrimitiveMode_{n:02}.gltf"
         );
         let s = load(&f);
-        assert_eq!(s.triangles.len(), tris, "{f}");
-        assert_eq!(s.skipped.points, points, "{f}");
-        assert_eq!(s.skipped.lines, lines, "{f}");
+        assert_eq!(s.triangles().len(), tris, "{f}");
+        assert_eq!(s.skipped().points, points, "{f}");
+        assert_eq!(s.skipped().lines, lines, "{f}");
         if tris == 0 {
-            assert!(!s.warnings.is_empty(), "{f}: skipping must be reported");
+            assert!(!s.warnings().is_empty(), "{f}: skipping must be reported");
         }
     }
 }
@@ -373,8 +373,8 @@ fn world_triangles_match_an_independent_reading_of_the_file() {
                 expected.push((n, t.map(|p| world.transform_point3(p))));
             }
         }
-        assert_eq!(scene.triangles.len(), expected.len(), "{file}");
-        for (i, (tri, (node, want))) in scene.triangles.iter().zip(&expected).enumerate() {
+        assert_eq!(scene.triangles().len(), expected.len(), "{file}");
+        for (i, (tri, (node, want))) in scene.triangles().iter().zip(&expected).enumerate() {
             assert_eq!(
                 scene.part_of(i as u32).node,
                 *node as u32,
@@ -499,7 +499,7 @@ fn skinned_meshes_are_skinned_at_the_rest_pose() {
         let prim = &raw.json["meshes"][0]["primitives"][0];
         let at = |k: &str| prim["attributes"][k].as_u64().unwrap() as usize;
         let idx = prim["indices"].as_u64().unwrap() as usize;
-        for (t, tri) in scene.triangles.iter().enumerate() {
+        for (t, tri) in scene.triangles().iter().enumerate() {
             for c in 0..3 {
                 let v = raw.element(idx, 3 * t + c)[0] as usize;
                 let js = raw.element(at("JOINTS_0"), v);
@@ -539,7 +539,7 @@ fn gltf_glb_and_embedded_variants_hit_identically() {
         );
         let attrs = AttributeSet::all(&scenes[0]);
         for (f, s) in files.iter().zip(&scenes).skip(1) {
-            assert_eq!(s.triangles, scenes[0].triangles, "{f}");
+            assert_eq!(s.triangles(), scenes[0].triangles(), "{f}");
             let hits = trace_all(s, &rays);
             assert_eq!(hits, reference, "{f}");
             for (r, h) in rays.iter().zip(&hits) {
@@ -623,13 +623,13 @@ fn attrs_index(scene: &Scene, name: &str) -> usize {
 #[test]
 fn simple_instancing_places_125_boxes() {
     let s = load("gltf/SimpleInstancing/glTF/SimpleInstancing.gltf");
-    let mut instances: Vec<u32> = s.parts.iter().map(|p| p.instance).collect();
+    let mut instances: Vec<u32> = s.parts().iter().map(|p| p.instance).collect();
     instances.sort();
     instances.dedup();
     assert_eq!(instances, (0..125).collect::<Vec<u32>>());
     // the boxes are distinct: 125 different centroids
     let mut centres: Vec<[i64; 3]> = s
-        .triangles
+        .triangles()
         .chunks(12)
         .map(|box_tris| {
             let c = box_tris.iter().flatten().fold(Vec3::ZERO, |a, p| a + *p) / 36.0;
@@ -647,7 +647,7 @@ fn negative_scale_mirrors_facing() {
     // mirrored; 9 and 12 have two negative scales (parent and own), so are not.
     let s = load("gltf/NegativeScaleTest/glTF-Binary/NegativeScaleTest.glb");
     let mut mirrored: Vec<u32> = s
-        .parts
+        .parts()
         .iter()
         .filter(|p| p.mirrored)
         .map(|p| p.node)
@@ -691,11 +691,11 @@ fn strip_and_fan_follow_the_spec_order() {
         "gltf/AssetGenerator-Mesh_PrimitiveMode/Mesh_PrimitiveMode/Mesh_PrimitiveMode_04.gltf",
     );
     assert!(
-        close(s.triangles[1][0], p[1], 1e-6)
-            && close(s.triangles[1][1], p[3], 1e-6)
-            && close(s.triangles[1][2], p[2], 1e-6)
+        close(s.triangles()[1][0], p[1], 1e-6)
+            && close(s.triangles()[1][1], p[3], 1e-6)
+            && close(s.triangles()[1][2], p[2], 1e-6)
     );
-    assert_eq!((s.sources[0].face, s.sources[1].face), (0, 1));
+    assert_eq!((s.sources()[0].face, s.sources()[1].face), (0, 1));
     let f = load(
         "gltf/AssetGenerator-Mesh_PrimitiveMode/Mesh_PrimitiveMode/Mesh_PrimitiveMode_05.gltf",
     );
@@ -705,11 +705,11 @@ fn strip_and_fan_follow_the_spec_order() {
     let q: Vec<DVec3> = (0..4)
         .map(|k| DVec3::from_slice(&raw.element(0, k)))
         .collect();
-    assert!(close(f.triangles[0][0], q[1], 1e-6) && close(f.triangles[0][2], q[0], 1e-6));
-    assert!(close(f.triangles[1][0], q[2], 1e-6) && close(f.triangles[1][1], q[3], 1e-6));
+    assert!(close(f.triangles()[0][0], q[1], 1e-6) && close(f.triangles()[0][2], q[0], 1e-6));
+    assert!(close(f.triangles()[1][0], q[2], 1e-6) && close(f.triangles()[1][1], q[3], 1e-6));
     // both face the +z viewer (the generator's quads are front-facing)
     for s in [&s, &f] {
-        for t in &s.triangles {
+        for t in s.triangles() {
             assert!((t[1] - t[0]).cross(t[2] - t[0]).z > 0.0);
         }
     }
@@ -720,9 +720,9 @@ fn morph_targets_apply_default_weights() {
     // SimpleMorph: base (0.5, 0.5, 0) for vertex 2, targets (-1, 1, 0) and (1, 1, 0),
     // mesh.weights [0.5, 0.5] -> (0.5, 1.5, 0).
     let s = load("gltf/SimpleMorph/glTF/SimpleMorph.gltf");
-    assert_eq!(s.triangles[0][0], Vec3::ZERO);
-    assert_eq!(s.triangles[0][1], Vec3::X);
-    assert!((s.triangles[0][2] - Vec3::new(0.5, 1.5, 0.0)).length() < 1e-6);
+    assert_eq!(s.triangles()[0][0], Vec3::ZERO);
+    assert_eq!(s.triangles()[0][1], Vec3::X);
+    assert!((s.triangles()[0][2] - Vec3::new(0.5, 1.5, 0.0)).length() < 1e-6);
     // MorphPrimitivesTest: two primitives of one mesh, each with its own targets,
     // both moved by mesh.weights; checked against an independent computation.
     let file = "gltf/MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb";
@@ -757,12 +757,12 @@ fn morph_targets_apply_default_weights() {
         for k in 0..raw.count(idx) / 3 {
             for c in 0..3 {
                 let v = raw.element(idx, 3 * k + c)[0] as usize;
-                assert!(close(m.triangles[t][c], vertex(v), 1e-5), "triangle {t}");
+                assert!(close(m.triangles()[t][c], vertex(v), 1e-5), "triangle {t}");
             }
             t += 1;
         }
     }
-    assert_eq!(t, m.triangles.len());
+    assert_eq!(t, m.triangles().len());
 }
 
 #[test]
@@ -773,8 +773,8 @@ fn attributes_are_named_and_sized() {
     let s = load("gltf/BoxTextured/glTF/BoxTextured.gltf");
     assert_eq!(s.attribute("texcoord_0").unwrap().components, 2);
     assert_eq!(s.attribute("normal").unwrap().components, 3);
-    assert_eq!(s.tables.materials.len(), 1);
-    assert_eq!(s.parts[0].material, 0);
+    assert_eq!(s.tables().materials.len(), 1);
+    assert_eq!(s.parts()[0].material, 0);
 }
 
 #[test]
@@ -783,9 +783,9 @@ fn scene_selection() {
     // "scene": 1 (mesh 1, a square of 6 indices) is the default; scene 0 is the
     // triangle of mesh 0.
     let zero = Scene::load(&f, &LoadOptions { scene: Some(0) }).unwrap();
-    assert_eq!(zero.triangles.len(), 1);
+    assert_eq!(zero.triangles().len(), 1);
     let one = Scene::load(&f, &LoadOptions::default()).unwrap();
-    assert_eq!(one.triangles.len(), 2);
+    assert_eq!(one.triangles().len(), 2);
     let e = Scene::load(&f, &LoadOptions { scene: Some(2) })
         .unwrap_err()
         .to_string();
@@ -795,29 +795,29 @@ fn scene_selection() {
 #[test]
 fn cameras_are_listed() {
     let s = load("gltf/Cameras/glTF/Cameras.gltf");
-    assert_eq!(s.cameras.len(), 2);
+    assert_eq!(s.cameras().len(), 2);
     assert!(matches!(
-        s.cameras[0].projection,
+        s.cameras()[0].projection,
         Projection::Perspective { .. }
     ));
     assert!(matches!(
-        s.cameras[1].projection,
+        s.cameras()[1].projection,
         Projection::Orthographic { .. }
     ));
-    assert!(s.cameras.iter().all(|c| c.node.is_some()));
+    assert!(s.cameras().iter().all(|c| c.node.is_some()));
     let d = load("gltf/Duck/glTF/Duck.gltf");
-    assert_eq!(d.cameras.len(), 1);
+    assert_eq!(d.cameras().len(), 1);
 }
 
 #[test]
 fn names_tables_and_provenance() {
     let s = load("gltf/SimpleMeshes/glTF/SimpleMeshes.gltf");
-    assert_eq!(s.tables.nodes, 2);
+    assert_eq!(s.tables().nodes, 2);
     assert_eq!(
-        s.parts.iter().map(|p| p.node).collect::<Vec<_>>(),
+        s.parts().iter().map(|p| p.node).collect::<Vec<_>>(),
         vec![0, 1]
     );
     let d = load("gltf/Duck/glTF/Duck.gltf");
     assert_eq!(d.mesh_name(0), Some("LOD3spShape"));
-    assert_eq!(d.tables.vertices, 2399);
+    assert_eq!(d.tables().vertices, 2399);
 }

@@ -223,7 +223,7 @@ fn write(dir: &Path, name: &str, json: &str) -> PathBuf {
 
 fn load_err(p: &Path) -> String {
     match Scene::load(p, &LoadOptions::default()) {
-        Ok(s) => panic!("{} loaded: {:?}", p.display(), s.warnings),
+        Ok(s) => panic!("{} loaded: {:?}", p.display(), s.warnings()),
         Err(e) => e.to_string(),
     }
 }
@@ -309,10 +309,10 @@ fn quantized_and_custom_attributes_from_a_handmade_file() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "q.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
-    assert_eq!(s.triangles.len(), 1);
+    assert_eq!(s.triangles().len(), 1);
     // fan (1, 2, 0), scaled by 0.5
     assert_eq!(
-        s.triangles[0],
+        s.triangles()[0],
         [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::ZERO]
     );
     let c = s.attribute("color_0").unwrap();
@@ -350,13 +350,13 @@ fn node_weights_unused_nodes_and_packed_views() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "w.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
-    assert_eq!(s.triangles[0][2], glam::Vec3::new(0.0, 1.0, 1.0));
+    assert_eq!(s.triangles()[0][2], glam::Vec3::new(0.0, 1.0, 1.0));
     assert!(
-        s.warnings
+        s.warnings()
             .iter()
             .any(|w| w.contains("node 1 refers to mesh 9")),
         "{:?}",
-        s.warnings
+        s.warnings()
     );
     // the same file with node 1 in the scene fails
     let bad = json.replace(
@@ -387,13 +387,13 @@ fn a_file_without_scenes_shows_its_root_nodes() {
     let p = write(dir.path(), "noscene.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
     // roots 0 and 1, and node 2 under node 0
-    assert_eq!(s.triangles.len(), 3);
-    let nodes: Vec<u32> = s.parts.iter().map(|p| p.node).collect();
+    assert_eq!(s.triangles().len(), 3);
+    let nodes: Vec<u32> = s.parts().iter().map(|p| p.node).collect();
     assert_eq!(nodes, vec![0, 2, 1]);
     assert!(
-        s.warnings.iter().any(|w| w.contains("no scenes")),
+        s.warnings().iter().any(|w| w.contains("no scenes")),
         "{:?}",
-        s.warnings
+        s.warnings()
     );
 }
 
@@ -421,9 +421,9 @@ fn sparse_index_accessor_without_buffer_view() {
     let dir = tempfile::tempdir().unwrap();
     let p = write(dir.path(), "sparse.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
-    assert_eq!(s.triangles.len(), 2);
+    assert_eq!(s.triangles().len(), 2);
     assert_eq!(
-        s.triangles[1],
+        s.triangles()[1],
         [glam::Vec3::ZERO, glam::Vec3::new(1., 1., 0.), glam::Vec3::Y]
     );
 }
@@ -522,9 +522,9 @@ fn every_shared_sample_loads() {
         let s = std::panic::catch_unwind(|| Scene::load(f, &LoadOptions::default()))
             .unwrap_or_else(|_| panic!("{}: panicked", f.display()))
             .unwrap_or_else(|e| panic!("{e}"));
-        let n = s.triangles.len();
+        let n = s.triangles().len();
         assert!(n < 10_000_000, "{}: {n}", f.display());
         assert!(n > 0 || empty_ok(f), "{}: no triangles", f.display());
-        assert_eq!(s.skipped.degenerate, 0, "{}", f.display());
+        assert_eq!(s.skipped().degenerate, 0, "{}", f.display());
     }
 }

@@ -129,8 +129,8 @@ impl Bvh {
     /// 8-wide nodes and leaf blocks. Runs on a thread with a large stack, in case a
     /// degenerate input makes obvhs's tree very deep.
     pub fn build(scene: &Scene, quality: BuildQuality) -> Bvh {
-        let ids: Vec<u32> = (0..scene.triangles.len() as u32)
-            .filter(|&i| scene.valid[i as usize])
+        let ids: Vec<u32> = (0..scene.triangles().len() as u32)
+            .filter(|&i| scene.valid()[i as usize])
             .collect();
         let path = SimdPath::detect();
         if ids.is_empty() {
@@ -144,7 +144,7 @@ impl Bvh {
         let boxes: Vec<Aabb> = ids
             .par_iter()
             .map(|&i| {
-                let [a, b, c] = scene.triangles[i as usize];
+                let [a, b, c] = scene.triangles()[i as usize];
                 Aabb::new(a.min(b).min(c).into(), a.max(b).max(c).into())
             })
             .collect();
@@ -183,7 +183,7 @@ impl Bvh {
             None => collapse::Members::One(&ids),
             Some((offsets, flat)) => collapse::Members::Groups { offsets, flat },
         };
-        let wide = collapse::collapse(&bvh2, members, &scene.triangles);
+        let wide = collapse::collapse(&bvh2, members, &scene.triangles());
         drop(bvh2);
         Bvh {
             nodes: wide.nodes,
@@ -1077,8 +1077,8 @@ pub mod brute {
     pub fn all<K: Kernel>(kernel: K, scene: &Scene, ray: &Ray, out: &mut Vec<Hit>) {
         out.clear();
         let p = kernel.prepare(ray.origin, ray.direction);
-        for (i, tri) in scene.triangles.iter().enumerate() {
-            if scene.valid[i]
+        for (i, tri) in scene.triangles().iter().enumerate() {
+            if scene.valid()[i]
                 && let Some(h) = K::intersect(&p, tri, ray.tmin, ray.tmax)
             {
                 out.push(hit(h, i as u32));

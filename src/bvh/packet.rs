@@ -12,7 +12,7 @@
 //! the same first hit.
 
 use super::node::{self, ChildTest, RayConsts};
-use super::{Bvh, Hit, Stack, StackEntry, Ray, places};
+use super::{Bvh, Hit, Ray, Stack, StackEntry, places};
 use crate::intersect::Kernel;
 
 /// Rays per packet.

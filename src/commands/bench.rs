@@ -29,7 +29,7 @@ pub fn run(args: &BenchArgs, common: &Common) -> Result<(), Error> {
     let rays = bench_rays(args, &scene)?;
     let quality = args
         .build
-        .resolve(Some(rays.len() as u64), scene.triangles.len());
+        .resolve(Some(rays.len() as u64), scene.triangles().len());
     let t = Instant::now();
     let bvh = crate::bvh::Bvh::build(&scene, quality);
     let build_s = t.elapsed().as_secs_f64();
@@ -55,7 +55,7 @@ pub fn run(args: &BenchArgs, common: &Common) -> Result<(), Error> {
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
     let report = serde_json::json!({
-        "triangles": scene.triangles.len(),
+        "triangles": scene.triangles().len(),
         "rays": rays.len(),
         "threads": rayon::current_num_threads(),
         "query": match args.query { Query::Any => "any", _ => "closest" },

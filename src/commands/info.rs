@@ -35,7 +35,7 @@ pub fn report(scene: &Scene) -> Value {
         .bounds()
         .map(|b| json!({"min": v3(b.min), "max": v3(b.max)}));
     let cameras: Vec<Value> = scene
-        .cameras
+        .cameras()
         .iter()
         .map(|c| {
             let mut v = match &c.projection {
@@ -69,14 +69,14 @@ pub fn report(scene: &Scene) -> Value {
     let mut attributes = vec!["normal".to_string()];
     attributes.extend(
         scene
-            .attributes
+            .attributes()
             .iter()
             .map(|a| a.name.clone())
             .filter(|n| n != "normal"),
     );
-    let t = &scene.tables;
+    let t = &scene.tables();
     json!({
-        "triangles": scene.triangles.len(),
+        "triangles": scene.triangles().len(),
         "vertices": t.vertices,
         "meshes": t.mesh_names.len(),
         "mesh_names": t.mesh_names,
@@ -88,8 +88,8 @@ pub fn report(scene: &Scene) -> Value {
         "bounds": bounds,
         "attributes": attributes,
         "normals_in_file": scene.attribute("normal").is_some(),
-        "skipped": scene.skipped,
-        "warnings": scene.warnings,
+        "skipped": scene.skipped(),
+        "warnings": scene.warnings(),
     })
 }
 

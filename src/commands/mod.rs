@@ -101,7 +101,7 @@ impl Loaded {
         let scene = load_scene(path, common)?;
         let load = t.elapsed().as_secs_f64();
         let t = Instant::now();
-        let bvh = Bvh::build(&scene, quality.resolve(rays, scene.triangles.len()));
+        let bvh = Bvh::build(&scene, quality.resolve(rays, scene.triangles().len()));
         let build = t.elapsed().as_secs_f64();
         Ok(Loaded {
             scene,
@@ -122,7 +122,7 @@ pub fn load_scene(path: &Path, common: &Common) -> Result<Scene, Error> {
     };
     let scene = Scene::load(path, &options)?;
     if !common.quiet {
-        for w in &scene.warnings {
+        for w in scene.warnings() {
             crate::note!("raypick: warning: {}: {w}", path.display());
         }
     }

@@ -35,7 +35,7 @@ pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
     let count = pixels.as_ref().map(|p| p.len() as u64);
     let mut source = PixelSource::new(camera, defaults, pixels);
     let t = Instant::now();
-    let quality = q.build.resolve(count, scene.triangles.len());
+    let quality = q.build.resolve(count, scene.triangles().len());
     let bvh = Bvh::build(&scene, quality);
     times.build = t.elapsed().as_secs_f64();
     let mut out = Output::open(q.output.as_deref())?;

@@ -63,7 +63,7 @@ pub fn run(args: &RenderArgs, common: &Common) -> Result<(), Error> {
     }
     let quality = args
         .build
-        .resolve(Some(camera.pixels()), scene.triangles.len());
+        .resolve(Some(camera.pixels()), scene.triangles().len());
     let bvh = Bvh::build(&scene, quality);
     let mut tracer = Tracer::new(&scene, &bvh);
     tracer.kernel = args.kernel;
@@ -324,7 +324,7 @@ mod tests {
             world_from_camera: place,
             projection,
         };
-        Scene {
+        crate::scene::SceneBuilder {
             triangles: vec![[v[0], v[1], v[2]], [v[0], v[2], v[3]]],
             sources: vec![
                 TriangleSource { part: 0, face: 0 },
@@ -338,7 +338,6 @@ mod tests {
                 material: NONE,
                 mirrored: false,
             }],
-            valid: vec![true, true],
             cameras: vec![
                 camera(
                     0,
@@ -359,8 +358,10 @@ mod tests {
                     },
                 ),
             ],
-            ..Scene::default()
+            ..Default::default()
         }
+        .finish()
+        .unwrap()
     }
 
     fn sample_at(scene: &Scene, camera: &str, x: u32, y: u32) -> (Camera, PixelSample) {

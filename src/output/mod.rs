@@ -260,7 +260,7 @@ fn parse_fields(
             None => {
                 let mut known: Vec<&str> = Field::NAMED.iter().map(|(n, _)| *n).collect();
                 known.extend(attrs.entries.iter().map(|(n, _, _)| n.as_str()));
-                let hint = if scene.attributes.iter().any(|a| a.name == name) {
+                let hint = if scene.attributes().iter().any(|a| a.name == name) {
                     " (it is an attribute: add it to --attributes)"
                 } else {
                     ""

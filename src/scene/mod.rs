@@ -17,6 +17,21 @@ use std::path::Path;
 /// Marks an absent id or an absent attribute corner.
 pub const NONE: u32 = u32::MAX;
 
+impl Part {
+    /// The one part of a scene made from bare triangles: mesh 0, primitive 0, no
+    /// node, no material.
+    pub fn single() -> Part {
+        Part {
+            mesh: 0,
+            primitive: 0,
+            node: NONE,
+            instance: 0,
+            material: NONE,
+            mirrored: false,
+        }
+    }
+}
+
 /// What one part of the scene came from: a glTF (mesh, primitive, node, instance) or
 /// an OBJ object/group. Triangles point at their part, so per-triangle provenance
 /// costs eight bytes.
@@ -77,6 +92,39 @@ impl Attribute {
         }
     }
 
+    /// Checks that this stream has a corner triple for each of `triangles`
+    /// triangles and that every corner names a value it has.
+    fn check(&self, triangles: usize) -> Result<(), String> {
+        if !(1..=4).contains(&self.components) || self.values.len() % self.components != 0 {
+            return Err(format!(
+                "attribute {}: {} values of {} components",
+                self.name,
+                self.values.len(),
+                self.components
+            ));
+        }
+        if self.corners.len() != triangles {
+            return Err(format!(
+                "attribute {}: {} corner triples for {triangles} triangles",
+                self.name,
+                self.corners.len()
+            ));
+        }
+        let count = (self.values.len() / self.components) as u32;
+        if self
+            .corners
+            .iter()
+            .flatten()
+            .any(|&c| c != NONE && c >= count)
+        {
+            return Err(format!(
+                "attribute {}: a corner past its {count} values",
+                self.name
+            ));
+        }
+        Ok(())
+    }
+
     /// The value with index `i`.
     pub fn value(&self, i: u32) -> &[f32] {
         let s = i as usize * self.components;
@@ -131,20 +179,103 @@ pub struct Tables {
     pub instances: usize,
 }
 
-/// A loaded scene, ready for [`crate::bvh::Bvh::build`].
+/// A scene as a loader assembles it, field by field; [`SceneBuilder::finish`]
+/// checks that the parts agree and makes the [`Scene`].
 #[derive(Clone, Debug, Default)]
-pub struct Scene {
+pub struct SceneBuilder {
     /// World-space vertices of every triangle, in load order.
     pub triangles: Vec<[Vec3; 3]>,
+    /// Per triangle, its part and face (same length as `triangles`).
     pub sources: Vec<TriangleSource>,
     pub parts: Vec<Part>,
+    /// Attribute streams; each has one corner triple per triangle.
     pub attributes: Vec<Attribute>,
     pub tables: Tables,
     pub cameras: Vec<SceneCamera>,
     pub skipped: Skipped,
     pub warnings: Vec<String>,
+}
+
+impl SceneBuilder {
+    /// Checks the builder's invariants (one source and one corner triple per
+    /// triangle, parts, materials and attribute values that exist), flags the
+    /// triangles that can never be hit and counts them.
+    pub fn finish(self) -> Result<Scene, String> {
+        let n = self.triangles.len();
+        if self.sources.len() != n {
+            return Err(format!(
+                "{} triangles but {} triangle sources",
+                n,
+                self.sources.len()
+            ));
+        }
+        if let Some(s) = self
+            .sources
+            .iter()
+            .find(|s| s.part as usize >= self.parts.len())
+        {
+            return Err(format!(
+                "a triangle names part {} of {}",
+                s.part,
+                self.parts.len()
+            ));
+        }
+        if let Some(p) = self
+            .parts
+            .iter()
+            .find(|p| p.material != NONE && p.material as usize >= self.tables.materials.len())
+        {
+            return Err(format!(
+                "a part names material {} of {}",
+                p.material,
+                self.tables.materials.len()
+            ));
+        }
+        for a in &self.attributes {
+            a.check(n)?;
+        }
+        let valid: Vec<bool> = self.triangles.iter().map(is_hittable).collect();
+        let mut skipped = self.skipped;
+        skipped.degenerate = valid.iter().filter(|v| !**v).count();
+        let mut warnings = self.warnings;
+        if n == 0 {
+            warnings.push("the scene has no triangles: every ray misses".to_string());
+        } else if skipped.degenerate == n {
+            warnings.push(
+                "every triangle is degenerate (zero area or non-finite): every ray misses"
+                    .to_string(),
+            );
+        }
+        Ok(Scene {
+            triangles: self.triangles,
+            sources: self.sources,
+            parts: self.parts,
+            attributes: self.attributes,
+            tables: self.tables,
+            cameras: self.cameras,
+            skipped,
+            warnings,
+            valid,
+        })
+    }
+}
+
+/// A loaded scene: world-space triangles with their provenance and attributes,
+/// ready for [`crate::bvh::Bvh::build`]. Made by [`Scene::load`],
+/// [`Scene::from_triangles`], [`Scene::from_indexed`] or a [`SceneBuilder`];
+/// its parts always agree (one source per triangle, ids that exist).
+#[derive(Clone, Debug, Default)]
+pub struct Scene {
+    triangles: Vec<[Vec3; 3]>,
+    sources: Vec<TriangleSource>,
+    parts: Vec<Part>,
+    attributes: Vec<Attribute>,
+    tables: Tables,
+    cameras: Vec<SceneCamera>,
+    skipped: Skipped,
+    warnings: Vec<String>,
     /// Per triangle: true when it can be hit (finite, non-zero area).
-    pub valid: Vec<bool>,
+    valid: Vec<bool>,
 }
 
 /// Axis-aligned bounds of the valid triangles.
@@ -215,7 +346,7 @@ impl Scene {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        let mut scene = match ext.as_deref() {
+        let builder = match ext.as_deref() {
             Some("obj") => obj::load(path)?,
             Some("gltf") | Some("glb") => gltf::load(path, options)?,
             _ => {
@@ -227,23 +358,46 @@ impl Scene {
                 }
             }
         };
-        scene.finish();
-        Ok(scene)
+        builder.finish().map_err(|m| crate::Error::mesh(path, m))
     }
 
-    /// Flags degenerate triangles and counts them. Loaders call nothing else.
-    pub fn finish(&mut self) {
-        self.valid = self.triangles.iter().map(is_hittable).collect();
-        self.skipped.degenerate = self.valid.iter().filter(|v| !**v).count();
-        if self.triangles.is_empty() {
-            self.warnings
-                .push("the scene has no triangles: every ray misses".to_string());
-        } else if self.skipped.degenerate == self.triangles.len() {
-            self.warnings.push(
-                "every triangle is degenerate (zero area or non-finite): every ray misses"
-                    .to_string(),
-            );
+    /// A scene of one mesh made of these triangles (face `i` is triangle `i`).
+    pub fn from_triangles(triangles: Vec<[Vec3; 3]>) -> Scene {
+        let n = triangles.len();
+        let sources = (0..triangles.len() as u32)
+            .map(|face| TriangleSource { part: 0, face })
+            .collect();
+        let builder = SceneBuilder {
+            triangles,
+            sources,
+            parts: vec![Part::single()],
+            tables: Tables {
+                mesh_names: vec![None],
+                vertices: 3 * n,
+                primitives: 1,
+                ..Tables::default()
+            },
+            ..SceneBuilder::default()
+        };
+        builder.finish().expect("one part, one source per triangle")
+    }
+
+    /// A scene of one indexed mesh: `triangles` index `positions` (face `i` is
+    /// triangle `i`). An index past the end is an error naming the triangle.
+    pub fn from_indexed(positions: &[Vec3], triangles: &[[u32; 3]]) -> Result<Scene, String> {
+        let mut tris = Vec::with_capacity(triangles.len());
+        for (i, t) in triangles.iter().enumerate() {
+            if let Some(&bad) = t.iter().find(|&&k| k as usize >= positions.len()) {
+                return Err(format!(
+                    "triangle {i} uses vertex {bad}, but there are {} vertices",
+                    positions.len()
+                ));
+            }
+            tris.push(t.map(|k| positions[k as usize]));
         }
+        let mut scene = Scene::from_triangles(tris);
+        scene.tables.vertices = positions.len();
+        Ok(scene)
     }
 
     /// Bounds of the hittable triangles, or None when there are none.

@@ -13,7 +13,7 @@
 //! When tobj still rejects the text, the first line it rejects is found by bisection
 //! so the message can say `file.obj:17: ...`.
 
-use super::{Attribute, AttributeKind, NONE, Part, Scene, TriangleSource};
+use super::{Attribute, AttributeKind, NONE, Part, SceneBuilder, TriangleSource};
 use crate::Error;
 use glam::Vec3;
 use rayon::prelude::*;
@@ -22,7 +22,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 /// Loads an OBJ file (and its .mtl libraries, when they can be read).
-pub fn load(path: &Path) -> Result<Scene, Error> {
+pub fn load(path: &Path) -> Result<SceneBuilder, Error> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let mut warnings = Vec::new();
     let text = decode_owned(bytes, &mut warnings);
@@ -53,9 +53,9 @@ pub fn load(path: &Path) -> Result<Scene, Error> {
         Ok(m) => m.into_iter().map(|m| m.name).collect(),
         Err(_) => Vec::new(),
     };
-    let mut scene = Scene {
+    let mut scene = SceneBuilder {
         warnings,
-        ..Scene::default()
+        ..SceneBuilder::default()
     };
     scene.tables.materials = materials;
     scene.skipped.lines = cleaned.lines;
@@ -437,7 +437,7 @@ fn clean_block(text: &str, strip_colours: bool) -> Block {
 }
 
 /// Fans tobj's polygons into the scene, one part per (mesh, material).
-fn build(scene: &mut Scene, models: &[tobj::Model], faces: &[[bool; 2]]) {
+fn build(scene: &mut SceneBuilder, models: &[tobj::Model], faces: &[[bool; 2]]) {
     let mut next_face = 0usize;
     let mut normal = Attribute::new("normal", AttributeKind::Normal, 3);
     let mut texcoord = Attribute::new("texcoord_0", AttributeKind::Generic, 2);
@@ -566,7 +566,13 @@ fn build(scene: &mut Scene, models: &[tobj::Model], faces: &[[bool; 2]]) {
 }
 
 /// An attribute index array must match the position index array one to one.
-fn check(indices: &[u32], expected: usize, what: &str, object: &str, scene: &mut Scene) -> bool {
+fn check(
+    indices: &[u32],
+    expected: usize,
+    what: &str,
+    object: &str,
+    scene: &mut SceneBuilder,
+) -> bool {
     if indices.is_empty() {
         return false;
     }

@@ -423,17 +423,17 @@ fn find_camera<'a>(
         return Err(spec.error("gltf_camera", "needs a glTF file"));
     };
     let by_name = scene
-        .cameras
+        .cameras()
         .iter()
         .find(|c| c.name.as_deref() == Some(name));
     let by_index = || {
         name.parse::<usize>()
             .ok()
-            .and_then(|i| scene.cameras.iter().find(|c| c.index == i))
+            .and_then(|i| scene.cameras().iter().find(|c| c.index == i))
     };
     by_name.or_else(by_index).ok_or_else(|| {
         let have: Vec<String> = scene
-            .cameras
+            .cameras()
             .iter()
             .map(|c| match &c.name {
                 Some(n) => format!("{} {n:?}", c.index),

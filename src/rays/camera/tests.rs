@@ -232,17 +232,19 @@ fn rays_are_row_major_from_the_top_left() {
 
 /// A scene with one triangle spanning [-1,1]² at z=0 and some cameras.
 fn scene_with(cameras: Vec<SceneCamera>) -> Scene {
-    let mut s = Scene {
+    crate::scene::SceneBuilder {
         triangles: vec![[
             Vec3::new(-1.0, -1.0, 0.0),
             Vec3::new(1.0, -1.0, 0.0),
             Vec3::new(1.0, 1.0, 0.0),
         ]],
+        sources: vec![crate::scene::TriangleSource { part: 0, face: 0 }],
+        parts: vec![crate::scene::Part::single()],
         cameras,
-        ..Scene::default()
-    };
-    s.valid = vec![true];
-    s
+        ..Default::default()
+    }
+    .finish()
+    .unwrap()
 }
 
 /// Modelled on the glTF sample "Cameras": a perspective and an orthographic

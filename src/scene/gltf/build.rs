@@ -1,4 +1,4 @@
-//! Assembles the flat [`Scene`] from the placed mesh instances.
+//! Assembles the flat [`SceneBuilder`] from the placed mesh instances.
 //!
 //! For each placement (node × EXT_mesh_gpu_instancing instance) and each of its
 //! mesh's primitives: morph targets at their default weights (node.weights, else
@@ -17,7 +17,7 @@ use super::Report;
 use super::accessors::Doc;
 use super::mesh::{Prim, VertexAttr, mode_name};
 use super::nodes::{Placed, Placement};
-use crate::scene::{Attribute, AttributeKind, NONE, Part, Scene, TriangleSource};
+use crate::scene::{Attribute, AttributeKind, NONE, Part, SceneBuilder, TriangleSource};
 use glam::{DMat3, DVec3, Vec3};
 use std::collections::{BTreeMap, HashSet};
 
@@ -29,9 +29,9 @@ pub(super) fn build(
     meshes: &[Vec<Option<Prim>>],
     placed: &Placed,
     report: &mut Report,
-) -> Scene {
+) -> SceneBuilder {
     let root = doc.root;
-    let mut scene = Scene::default();
+    let mut scene = SceneBuilder::default();
     fill_tables(&mut scene, doc, meshes, placed);
     let total: usize = placed
         .placements
@@ -71,7 +71,7 @@ pub(super) fn build(
     scene
 }
 
-fn fill_tables(scene: &mut Scene, doc: &Doc, meshes: &[Vec<Option<Prim>>], placed: &Placed) {
+fn fill_tables(scene: &mut SceneBuilder, doc: &Doc, meshes: &[Vec<Option<Prim>>], placed: &Placed) {
     let root = doc.root;
     let t = &mut scene.tables;
     t.mesh_names = root.meshes.iter().map(|m| m.name.clone()).collect();
@@ -107,7 +107,7 @@ fn placement_weights(
 }
 
 fn skip(
-    scene: &mut Scene,
+    scene: &mut SceneBuilder,
     m: usize,
     p: usize,
     prim: &Prim,
@@ -266,7 +266,7 @@ fn vertex_transforms(
 
 #[allow(clippy::too_many_arguments)]
 fn add_primitive(
-    scene: &mut Scene,
+    scene: &mut SceneBuilder,
     streams: &mut Streams,
     placement: &Placement,
     p: usize,

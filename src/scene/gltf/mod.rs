@@ -15,7 +15,7 @@
 //! - [`mesh`] decodes and checks every primitive of every mesh;
 //! - [`nodes`] walks the scene graph (cycle-safe), computes world transforms,
 //!   expands EXT_mesh_gpu_instancing and places cameras;
-//! - [`build`] turns the placed primitives into the flat [`Scene`].
+//! - [`build`] turns the placed primitives into the flat [`SceneBuilder`].
 //!
 //! Problems are collected rather than returned at the first one, so a broken file
 //! gets one message listing what is wrong. Only defects confined to unused buffer
@@ -29,7 +29,7 @@ mod mesh;
 mod nodes;
 mod validate;
 
-use super::{LoadOptions, Scene};
+use super::{LoadOptions, SceneBuilder};
 use crate::Error;
 use std::path::Path;
 
@@ -69,7 +69,7 @@ impl Report {
 }
 
 /// Loads a .gltf or .glb file into a scene.
-pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, Error> {
+pub fn load(path: &Path, options: &LoadOptions) -> Result<SceneBuilder, Error> {
     let container = container::read(path)?;
     let root = container::parse_json(path, &container.json)?;
     let guarded =
@@ -88,7 +88,7 @@ fn load_root(
     options: &LoadOptions,
     root: &gltf::json::Root,
     bin: Option<&[u8]>,
-) -> Result<Scene, Error> {
+) -> Result<SceneBuilder, Error> {
     let mut report = Report::default();
     let quantized = validate::extensions(root, &mut report);
     report.check(path)?;
