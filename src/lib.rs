@@ -1,47 +1,55 @@
 //! raypick: mesh picking and ray casting, OBJ and glTF in, hits out.
 //!
-//! The library under the `raypick` command. A [`scene::Scene`] is a flat list of
-//! world-space triangles with provenance and attributes, loaded from OBJ or glTF;
-//! [`bvh::Bvh`] accelerates the four queries (closest, any, all, count) with a
-//! kernel from [`intersect`]; [`surface`] turns a hit into everything a record
-//! holds; [`rays`] reads rays or makes them from cameras; [`output`] writes them.
-
-/// `eprintln!` that ignores a closed or failing stderr instead of panicking:
-/// `raypick ... 2>&1 | head` must end quietly, not abort.
-#[macro_export]
-macro_rules! note {
-    () => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stderr());
-    }};
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let _ = writeln!(std::io::stderr(), $($arg)*);
-    }};
-}
-
-/// [`note!`] without the newline (progress lines).
-#[macro_export]
-macro_rules! note_partial {
-    ($($arg:tt)*) => {{
-        use std::io::Write as _;
-        let _ = write!(std::io::stderr(), $($arg)*);
-    }};
-}
+//! The library under the `raypick` command. Its layers depend one way, each on the
+//! ones listed before it:
+//!
+//! - [`intersect`]: ray-triangle kernels (watertight, and the seed method);
+//! - [`scene`]: a flat list of world-space triangles with provenance and
+//!   attributes, loaded from OBJ or glTF, or made from arrays;
+//! - [`bvh`]: the acceleration structure over a scene;
+//! - [`surface`]: a hit turned into everything a record holds;
+//! - [`query`]: the questions asked of rays (closest, any, all, count), answered
+//!   by a [`query::Tracer`]; [`engine`] sets one up from a file;
+//! - [`rays`]: ray sources (CSV, JSON Lines, JSON, cameras);
+//! - [`output`]: sinks (hit records, EXR, PNG) and where their bytes go;
+//! - [`stream`] and [`render`]: the pipelines that connect sources to sinks.
+//!
+//! ```
+//! use raypick::Ray;
+//! use raypick::engine::Engine;
+//! use raypick::scene::Scene;
+//! use glam::Vec3;
+//!
+//! // A unit square in the z = 0 plane, from indexed vertices.
+//! let positions = [Vec3::ZERO, Vec3::X, Vec3::new(1.0, 1.0, 0.0), Vec3::Y];
+//! let scene = Scene::from_indexed(&positions, &[[0, 1, 2], [0, 2, 3]]).unwrap();
+//! let engine = Engine::builder().build(scene);
+//! let ray = Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::NEG_Z);
+//! let hit = engine.tracer().closest(&ray).unwrap();
+//! assert_eq!((hit.t, hit.triangle), (2.0, 1));
+//! ```
+//!
+//! The conventions (barycentrics, facing, ids) and the formats are described in
+//! the repository's `docs/` folder.
 
 pub mod bvh;
-pub mod cli;
-pub mod commands;
-pub mod crossing;
+pub mod engine;
 pub mod error;
 pub mod generate;
 pub mod intersect;
 pub mod output;
+pub mod query;
 pub mod random;
 pub mod ray;
 pub mod rays;
+pub mod render;
 pub mod scene;
+pub mod stream;
 pub mod surface;
-pub mod trace;
 
 pub use error::{Error, Result};
+pub use ray::Ray;
+
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

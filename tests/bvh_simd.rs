@@ -492,8 +492,8 @@ fn detection_picks_an_available_path() {
 #[test]
 fn sorted_batches_answer_like_single_rays() {
     use raypick::intersect::KernelKind;
+    use raypick::query::{Cull, Tracer};
     use raypick::rays::Ray;
-    use raypick::trace::{Cull, Tracer};
     let s = scene(soup(4000, 1.0, 0.06, 11));
     let bvh = Bvh::build(&s, BuildQuality::Fast);
     // More rays than the sorting threshold, incoherent, some starting inside.

@@ -7,10 +7,10 @@ use glam::{DVec3, Vec3};
 use raypick::bvh::{self, BuildQuality, Bvh, Hit, Ray};
 use raypick::generate::{self, Mesh};
 use raypick::intersect::{Kernel, KernelKind, Seed, TriangleHit, Watertight};
+use raypick::query::Tracer;
 use raypick::random::SplitMix64;
 use raypick::rays::{RayDefaults, make_ray};
 use raypick::scene::Scene;
-use raypick::trace::Tracer;
 
 const TRI: [Vec3; 3] = [Vec3::ZERO, Vec3::X, Vec3::Y];
 
@@ -287,7 +287,7 @@ fn culling_matches_brute_force_filtering() {
     let scene = random_scene(9, 800);
     let bvh = Bvh::build(&scene, BuildQuality::Fast);
     let mut tracer = Tracer::new(&scene, &bvh);
-    tracer.cull = raypick::trace::Cull::Back;
+    tracer.cull = raypick::query::Cull::Back;
     let mut all = Vec::new();
     for r in random_rays(9, 800) {
         bvh::brute::all(Watertight, &scene, &r, &mut all);

@@ -9,10 +9,10 @@
 
 use glam::{DMat4, DQuat, DVec3, Vec3};
 use raypick::bvh::{BuildQuality, Bvh, Hit};
+use raypick::query::Tracer;
 use raypick::rays::Ray;
 use raypick::scene::{LoadOptions, Projection, Scene};
 use raypick::surface::{AttributeSet, evaluate};
-use raypick::trace::Tracer;
 use std::path::{Path, PathBuf};
 
 fn fixture(rel: &str) -> PathBuf {

@@ -13,7 +13,7 @@
 //! every ray gets the answer it gets alone.
 //!
 //! Queries: [`Bvh::closest`], [`Bvh::any`] and [`Bvh::all`] (every hit sorted by t,
-//! one per triangle; `crate::crossing` turns those into surface-crossing counts).
+//! one per triangle; `crate::query::crossing` turns those into surface-crossing counts).
 //! Ties in `closest` go to the lowest triangle id, so results do not depend on the
 //! tree.
 

@@ -6,31 +6,32 @@
 //! hit), `attributes` (names), `skipped` (`points`, `lines`, `degenerate`) and
 //! `warnings`.
 
-use crate::Error;
-use crate::cli::{Common, InfoArgs};
-use crate::scene::{Projection, Scene};
+use crate::cli::config::{Common, Info};
+use raypick::Error;
+use raypick::engine::Engine;
+use raypick::output::Destination;
+use raypick::scene::{Projection, Scene};
 use serde_json::{Value, json};
 
-pub fn run(args: &InfoArgs, common: &Common) -> Result<(), Error> {
-    let quiet = Common {
-        quiet: true,
-        ..common.clone()
-    };
-    let scene = super::load_scene(&args.mesh, &quiet)?;
+pub fn run(c: &Info, common: &Common) -> Result<(), Error> {
+    // Warnings are part of the report, not repeated on stderr.
+    let scene = Engine::builder()
+        .scene_index(common.scene)
+        .load_scene(&c.mesh)?;
     let report = report(&scene);
-    let text = if args.json {
+    let text = if c.json {
         report.to_string()
     } else {
-        human(&args.mesh.display().to_string(), &report)
+        human(&c.mesh.display().to_string(), &report)
     };
-    let mut out = super::Output::open(None)?;
+    let mut out = Destination::stdout();
     out.write(text.as_bytes())?;
     out.write(b"\n")?;
     out.finish()
 }
 
 /// The `info --json` object.
-pub fn report(scene: &Scene) -> Value {
+fn report(scene: &Scene) -> Value {
     let bounds = scene
         .bounds()
         .map(|b| json!({"min": v3(b.min), "max": v3(b.max)}));
@@ -99,7 +100,7 @@ pub fn f32_value(x: f32) -> Value {
         return Value::Null;
     }
     let mut b = Vec::new();
-    crate::output::push_f32(&mut b, x, true);
+    raypick::output::push_f32(&mut b, x, true);
     serde_json::from_slice(&b).unwrap_or(Value::Null)
 }
 

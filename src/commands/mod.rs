@@ -1,193 +1,122 @@
-//! The subcommands, and the few things they share: loading a mesh and building its
-//! BVH with timings, opening the output, and the `--stats` line.
-//!
-//! Each command is `run(args, common) -> Result<(), Error>`; `main` maps the error to
-//! an exit code and nothing else.
+//! The subcommands, each a few calls into the library, and what they share:
+//! the thread pool, the engine set-up with its warnings, and the `--stats` line.
 
-pub mod bench;
-pub mod cast;
-pub mod info;
-pub mod pick;
-pub mod rays;
-pub mod render;
+mod bench;
+mod cast;
+mod info;
+mod pick;
+mod rays;
+mod render;
 
-use crate::Error;
-use crate::bvh::{BuildQuality, Bvh};
-use crate::cli::{Cli, Command, Common};
-use crate::scene::{LoadOptions, Scene};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use crate::cli::config::{Command, Common, Config, Tracing};
+use raypick::Error;
+use raypick::engine::{Engine, EngineBuilder, EngineTimes};
+use raypick::scene::Scene;
+use raypick::stream::{Counts, Report, Timings};
+use std::io::IsTerminal;
+use std::path::Path;
 use std::time::Instant;
 
-/// Runs the parsed command line.
-pub fn run(cli: Cli) -> Result<(), Error> {
-    configure_threads(cli.common.threads)?;
-    match &cli.command {
-        Command::Info(a) => info::run(a, &cli.common),
-        Command::Cast(a) => cast::run(a, &cli.common),
-        Command::Render(a) => render::run(a, &cli.common),
-        Command::Pick(a) => pick::run(a, &cli.common),
-        Command::Rays(a) => rays::run(a, &cli.common),
-        Command::Bench(a) => bench::run(a, &cli.common),
+/// Runs a checked command line.
+pub fn run(config: Config) -> Result<(), Error> {
+    configure_threads(config.common.threads);
+    let common = &config.common;
+    match &config.command {
+        Command::Info(c) => info::run(c, common),
+        Command::Cast(c) => cast::run(c, common),
+        Command::Render(c) => render::run(c, common),
+        Command::Pick(c) => pick::run(c, common),
+        Command::Rays(c) => rays::run(c, common),
+        Command::Bench(c) => bench::run(c, common),
     }
 }
 
-/// More worker threads than this only cost memory and start-up time.
-pub const MAX_THREADS: usize = 256;
-
 /// Sets up the rayon pool: `--threads N`, and stacks big enough for deep trees.
-fn configure_threads(threads: Option<usize>) -> Result<(), Error> {
-    if let Some(n) = threads.filter(|n| !(1..=MAX_THREADS).contains(n)) {
-        return Err(Error::usage(format!(
-            "--threads must be between 1 and {MAX_THREADS}, not {n}"
-        )));
-    }
+fn configure_threads(threads: Option<usize>) {
     let mut b = rayon::ThreadPoolBuilder::new().stack_size(32 << 20);
     if let Some(n) = threads {
         b = b.num_threads(n);
     }
-    // A second call (tests running commands in one process) keeps the first pool.
+    // A pool that exists already (a second command in one process) is kept.
     let _ = b.build_global();
-    Ok(())
 }
 
-/// Seconds spent in each stage, for `--stats` and `bench`.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct StageTimes {
-    pub load: f64,
-    pub build: f64,
-    pub read: f64,
-    pub trace: f64,
-    pub write: f64,
-    pub total: f64,
+/// The engine builder for a command's scene and tracing options.
+fn engine(common: &Common, tracing: &Tracing) -> EngineBuilder {
+    Engine::builder()
+        .scene_index(common.scene)
+        .kernel(tracing.kernel)
+        .cull(tracing.cull)
+        .build_quality(tracing.build)
 }
 
-impl StageTimes {
-    /// The `--stats` JSON line.
-    pub fn json(&self, counts: &cast::Counts) -> String {
-        serde_json::json!({
-            "load_s": self.load,
-            "build_s": self.build,
-            "read_s": self.read,
-            "trace_s": self.trace,
-            "write_s": self.write,
-            "total_s": self.total,
-            "rays": counts.rays,
-            "hits": counts.hits,
-            "errors": counts.errors,
-            "threads": rayon::current_num_threads(),
-        })
-        .to_string()
-    }
-}
-
-/// A loaded scene with its BVH.
-pub struct Loaded {
-    pub scene: Scene,
-    pub bvh: Bvh,
-    pub times: StageTimes,
-}
-
-impl Loaded {
-    /// Loads `path`, prints its warnings (unless quiet), builds the BVH with a quality
-    /// chosen for `rays` expected rays.
-    pub fn load(
-        path: &Path,
-        common: &Common,
-        quality: BuildQuality,
-        rays: Option<u64>,
-    ) -> Result<Loaded, Error> {
-        let t = Instant::now();
-        let scene = load_scene(path, common)?;
-        let load = t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let bvh = Bvh::build(&scene, quality.resolve(rays, scene.triangles().len()));
-        let build = t.elapsed().as_secs_f64();
-        Ok(Loaded {
-            scene,
-            bvh,
-            times: StageTimes {
-                load,
-                build,
-                ..StageTimes::default()
-            },
-        })
-    }
-}
-
-/// Loads a scene and reports its warnings on stderr.
-pub fn load_scene(path: &Path, common: &Common) -> Result<Scene, Error> {
-    let options = LoadOptions {
-        scene: common.scene,
-    };
-    let scene = Scene::load(path, &options)?;
+/// Loads `path` and prints its warnings (unless quiet); returns the scene and
+/// the seconds it took.
+fn load_scene(
+    builder: &EngineBuilder,
+    path: &Path,
+    common: &Common,
+) -> Result<(Scene, f64), Error> {
+    let t = Instant::now();
+    let scene = builder.load_scene(path)?;
     if !common.quiet {
         for w in scene.warnings() {
-            crate::note!("raypick: warning: {}: {w}", path.display());
+            note!("raypick: warning: {}: {w}", path.display());
         }
     }
-    Ok(scene)
+    Ok((scene, t.elapsed().as_secs_f64()))
 }
 
-/// Where records go: stdout or a file, buffered; a closed pipe is reported as
-/// [`Error::BrokenPipe`] so `main` can exit 0.
-pub struct Output {
-    path: PathBuf,
-    inner: Box<dyn Write + Send>,
+/// Prints the `--stats` line of a streamed run on stderr.
+fn print_stats(engine: EngineTimes, stream: Timings, counts: &Counts, started: Instant) {
+    let line = serde_json::json!({
+        "load_s": engine.load,
+        "build_s": engine.build,
+        "read_s": stream.read,
+        "trace_s": stream.trace,
+        "write_s": stream.write,
+        "total_s": started.elapsed().as_secs_f64(),
+        "rays": counts.rays,
+        "hits": counts.hits,
+        "errors": counts.errors,
+        "threads": rayon::current_num_threads(),
+    });
+    note!("{line}");
 }
 
-impl Output {
-    pub fn open(path: Option<&Path>) -> Result<Output, Error> {
-        match path {
-            None => Ok(Self::stdout()),
-            Some(p) if p == Path::new("-") => Ok(Self::stdout()),
-            Some(p) => {
-                let f = std::fs::File::create(p).map_err(|e| Error::io(p, e))?;
-                Ok(Output {
-                    path: p.to_path_buf(),
-                    inner: Box::new(std::io::BufWriter::with_capacity(1 << 20, f)),
-                })
-            }
+/// The command line's [`Report`]: warnings on stderr (unless quiet), and a
+/// progress line when stderr is a terminal.
+struct Terminal {
+    quiet: bool,
+    progress: bool,
+}
+
+impl Terminal {
+    fn new(common: &Common) -> Terminal {
+        Terminal {
+            quiet: common.quiet,
+            progress: !common.quiet && std::io::stderr().is_terminal(),
         }
     }
 
-    fn stdout() -> Output {
-        Output {
-            path: PathBuf::from("<stdout>"),
-            inner: Box::new(std::io::BufWriter::with_capacity(
-                1 << 20,
-                std::io::stdout(),
-            )),
+    /// Ends the progress line.
+    fn done(&self) {
+        if self.progress {
+            note!();
         }
-    }
-
-    pub fn write(&mut self, bytes: &[u8]) -> Result<(), Error> {
-        self.inner
-            .write_all(bytes)
-            .map_err(|e| Error::write(&self.path, e))
-    }
-
-    pub fn finish(&mut self) -> Result<(), Error> {
-        self.inner.flush().map_err(|e| Error::write(&self.path, e))
     }
 }
 
-/// Parses `x,y,z`-style lists of numbers for flags, naming the flag on error.
-pub fn parse_numbers<const N: usize>(flag: &str, s: &str) -> Result<[f32; N], Error> {
-    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != N {
-        return Err(Error::usage(format!(
-            "{flag}: expected {N} comma-separated numbers, got {:?}",
-            s
-        )));
+impl Report for Terminal {
+    fn warning(&self, message: &str) {
+        if !self.quiet {
+            note!("raypick: warning: {message}");
+        }
     }
-    let mut out = [0f32; N];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p
-            .parse::<f32>()
-            .ok()
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| Error::usage(format!("{flag}: {p:?} is not a finite number")))?;
+
+    fn progress(&self, counts: &Counts) {
+        if self.progress {
+            note_partial!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
+        }
     }
-    Ok(out)
 }

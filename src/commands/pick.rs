@@ -8,55 +8,31 @@
 //! position in the request. A pixel outside the image is an error that names it;
 //! from stdin it stops the run after the records before it, like a bad ray line.
 
-use super::cast::{CastOptions, output_format, pipeline, ray_defaults, schema_for};
-use super::{Output, StageTimes, load_scene};
-use crate::Error;
-use crate::bvh::Bvh;
-use crate::cli::{Common, OnError, PickArgs};
-use crate::rays::camera::Camera;
-use crate::rays::{InputRay, LineReader, Ray, RayDefaults, RaySource};
+use super::cast::stream_records;
+use super::{engine, load_scene};
+use crate::cli::config::{Common, Pick};
+use raypick::Error;
+use raypick::rays::camera::Camera;
+use raypick::rays::{InputRay, LineReader, Ray, RayDefaults, RaySource};
+use raypick::stream::OnError;
 use std::io::BufReader;
 use std::time::Instant;
 
-pub fn run(args: &PickArgs, common: &Common) -> Result<(), Error> {
+pub fn run(c: &Pick, common: &Common) -> Result<(), Error> {
     let started = Instant::now();
-    let q = &args.query;
-    let defaults = ray_defaults(q)?;
-    let mut times = StageTimes::default();
-    let t = Instant::now();
-    let scene = load_scene(&args.mesh, common)?;
-    times.load = t.elapsed().as_secs_f64();
-    let camera = Camera::from_args(&args.camera, Some(&scene))?;
+    let r = &c.records;
+    let builder = engine(common, &r.tracing);
+    let (scene, load_s) = load_scene(&builder, &c.mesh, common)?;
+    let camera = Camera::from_spec(&c.camera, Some(&scene))?;
     if common.verbose {
-        crate::note!("raypick: camera: {}", camera.as_flags());
+        note!("raypick: camera: {}", camera.as_flags());
     }
-    let pixels = flag_pixels(&args.pixel, &camera)?;
+    let pixels = flag_pixels(&c.pixels, &camera)?;
     // Pixels given as flags are a known, small amount of work; from stdin, unknown.
     let count = pixels.as_ref().map(|p| p.len() as u64);
-    let mut source = PixelSource::new(camera, defaults, pixels);
-    let t = Instant::now();
-    let quality = q.build.resolve(count, scene.triangles().len());
-    let bvh = Bvh::build(&scene, quality);
-    times.build = t.elapsed().as_secs_f64();
-    let mut out = Output::open(q.output.as_deref())?;
-    let mut schema = schema_for(q, &scene)?;
-    let opts = CastOptions {
-        query: q.query,
-        misses: q.misses,
-        on_error: OnError::Fail,
-        format: output_format(q),
-    };
-    let tracer = super::cast::tracer_for(q, &scene, &bvh);
-    let counts = pipeline(
-        &tracer,
-        &mut source,
-        &mut schema,
-        &opts,
-        &mut out,
-        &mut times,
-        common.quiet,
-    )?;
-    super::cast::finish(q, common, &mut out, times, &counts, started)
+    let mut source = PixelSource::new(camera, r.defaults, pixels);
+    let engine = builder.expected_rays(count).loaded_in(load_s).build(scene);
+    stream_records(&engine, &mut source, r, OnError::Fail, common, started)
 }
 
 /// `--pixel` values, checked against the image; None when there are none (stdin).
@@ -72,7 +48,7 @@ fn flag_pixels(flags: &[String], camera: &Camera) -> Result<Option<Vec<[u32; 2]>
 }
 
 /// `X,Y` (or `X Y`) → a pixel inside the image.
-pub fn parse_pixel(text: &str, camera: &Camera) -> Result<[u32; 2], String> {
+fn parse_pixel(text: &str, camera: &Camera) -> Result<[u32; 2], String> {
     let parts: Vec<&str> = text
         .split(|c: char| c == ',' || c.is_whitespace())
         .filter(|p| !p.is_empty())
@@ -101,7 +77,7 @@ enum Pixels {
 }
 
 /// Pixel rays as a [`RaySource`] for the cast pipeline.
-pub struct PixelSource {
+struct PixelSource {
     camera: Camera,
     defaults: RayDefaults,
     pixels: Pixels,
@@ -110,7 +86,7 @@ pub struct PixelSource {
 
 impl PixelSource {
     /// Rays for `pixels`, or for the pixels read from stdin when None.
-    pub fn new(camera: Camera, defaults: RayDefaults, pixels: Option<Vec<[u32; 2]>>) -> Self {
+    fn new(camera: Camera, defaults: RayDefaults, pixels: Option<Vec<[u32; 2]>>) -> Self {
         let pixels = match pixels {
             Some(pixels) => Pixels::Listed { pixels, next: 0 },
             None => Pixels::Stdin {

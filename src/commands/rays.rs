@@ -8,34 +8,35 @@
 //! distances bit for bit. Rays are made and formatted a chunk at a time (memory
 //! stays bounded for any image size); a closed pipe ends quietly.
 
-use super::{Output, load_scene};
-use crate::Error;
-use crate::cli::{Common, RaysArgs};
-use crate::output::push_f32;
-use crate::rays::RayFormat;
-use crate::rays::camera::Camera;
+use super::load_scene;
+use crate::cli::config::{Common, Rays};
 use rayon::prelude::*;
+use raypick::Error;
+use raypick::engine::Engine;
+use raypick::output::{Destination, push_f32};
+use raypick::rays::RayFormat;
+use raypick::rays::camera::Camera;
 
 /// Rays formatted per chunk.
 const CHUNK: u64 = 1 << 16;
 
-pub fn run(args: &RaysArgs, common: &Common) -> Result<(), Error> {
-    let scene = args
-        .mesh
-        .as_deref()
-        .map(|m| load_scene(m, common))
-        .transpose()?;
-    let camera = Camera::from_args(&args.camera, scene.as_ref())?;
+pub fn run(c: &Rays, common: &Common) -> Result<(), Error> {
+    let builder = Engine::builder().scene_index(common.scene);
+    let scene = match &c.mesh {
+        Some(m) => Some(load_scene(&builder, m, common)?.0),
+        None => None,
+    };
+    let camera = Camera::from_spec(&c.camera, scene.as_ref())?;
     if common.verbose {
-        crate::note!("raypick: camera: {}", camera.as_flags());
+        note!("raypick: camera: {}", camera.as_flags());
     }
-    let mut out = Output::open(args.output.as_deref())?;
-    write_rays(&camera, args.format, &mut out)?;
+    let mut out = Destination::open(c.output.as_deref())?;
+    write_rays(&camera, c.format, &mut out)?;
     out.finish()
 }
 
 /// Streams every ray of `camera` to `out` in `format`.
-pub fn write_rays(camera: &Camera, format: RayFormat, out: &mut Output) -> Result<(), Error> {
+fn write_rays(camera: &Camera, format: RayFormat, out: &mut Destination) -> Result<(), Error> {
     match format {
         RayFormat::Csv => out.write(b"ox,oy,oz,dx,dy,dz\n")?,
         RayFormat::Json => out.write(b"[\n")?,

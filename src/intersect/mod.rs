@@ -54,7 +54,7 @@ pub trait Kernel: Sync + Send + Copy {
 }
 
 /// `--kernel seed|watertight`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum KernelKind {
     /// Woop, Benthin, Wald 2013: no ray slips through a shared edge or vertex.
     #[default]

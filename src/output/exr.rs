@@ -2,7 +2,7 @@
 //!
 //! [`PassImage`] collects the selected channels of a render, rows in order, as flat
 //! sample vectors (f32, f16 with `--half`, u32 for ids), and writes them with the
-//! `exr` crate. Two things that crate needs (HAZARDS.md): the channel list is
+//! `exr` crate. Two things that crate needs, or it fails or panics: the channel list is
 //! sorted with `AnyChannels::sort`, and every channel holds exactly width × height
 //! samples, which is checked here instead of letting the writer panic. Lines are
 //! written in increasing order so the file does not depend on the thread count.
@@ -11,30 +11,44 @@
 pub mod channels;
 
 use crate::Error;
-use channels::{Channel, Layout, PixelSample, Value};
+use crate::output::{Destination, PixelSample};
+use channels::{Channel, Layout, Value};
 use exr::prelude::{
     AnyChannel, AnyChannels, AttributeValue, Blocks, Compression, Encoding, FlatSamples, Image,
     Layer, LayerAttributes, LineOrder, SmallVec, Text, WritableImage, f16,
 };
 use std::path::Path;
 
-/// `--compression`, by name.
-pub fn compression(name: &str) -> Result<Compression, String> {
-    Ok(match name {
-        "none" => Compression::Uncompressed,
-        "rle" => Compression::RLE,
-        "zips" => Compression::ZIP1,
-        "zip" => Compression::ZIP16,
-        "piz" => Compression::PIZ,
-        "pxr24" => Compression::PXR24,
-        "b44" => Compression::B44,
-        "b44a" => Compression::B44A,
-        _ => {
-            return Err(format!(
-                "--compression: {name:?} is not one of none, rle, zips, zip, piz, pxr24, b44, b44a"
-            ));
+/// The EXR compression methods (`--compression`): lossless but for `Pxr24` (lossy
+/// for f32) and `B44`/`B44a` (lossy, for half floats).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ExrCompression {
+    None,
+    Rle,
+    /// ZIP, one scanline per block.
+    Zips,
+    /// ZIP, sixteen scanlines per block.
+    #[default]
+    Zip,
+    Piz,
+    Pxr24,
+    B44,
+    B44a,
+}
+
+impl ExrCompression {
+    fn to_exr(self) -> Compression {
+        match self {
+            ExrCompression::None => Compression::Uncompressed,
+            ExrCompression::Rle => Compression::RLE,
+            ExrCompression::Zips => Compression::ZIP1,
+            ExrCompression::Zip => Compression::ZIP16,
+            ExrCompression::Piz => Compression::PIZ,
+            ExrCompression::Pxr24 => Compression::PXR24,
+            ExrCompression::B44 => Compression::B44,
+            ExrCompression::B44a => Compression::B44A,
         }
-    })
+    }
 }
 
 /// One channel's samples.
@@ -127,13 +141,18 @@ impl PassImage {
 
     /// Writes the EXR to `path`, or to stdout for `-` (written to memory first:
     /// the format needs to seek).
-    pub fn write(self, path: &Path, layout: Layout, compression: Compression) -> Result<(), Error> {
-        let image = self.into_image(layout, compression)?;
+    pub fn write(
+        self,
+        path: &Path,
+        layout: Layout,
+        compression: ExrCompression,
+    ) -> Result<(), Error> {
+        let image = self.into_image(layout, compression.to_exr())?;
         let fail = |e: exr::error::Error| Error::io(path, std::io::Error::other(e.to_string()));
         if path == Path::new("-") {
             let mut bytes = std::io::Cursor::new(Vec::new());
             image.write().to_buffered(&mut bytes).map_err(fail)?;
-            let mut out = crate::commands::Output::open(None)?;
+            let mut out = Destination::stdout();
             out.write(bytes.get_ref())?;
             return out.finish();
         }

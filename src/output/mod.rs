@@ -7,10 +7,16 @@
 //! their order once per run (DESIGN.md, "Hit records").
 
 pub mod csv;
+mod destination;
 pub mod exr;
 pub mod jsonl;
+mod pixel;
 pub mod png;
 
+pub use destination::Destination;
+pub use pixel::PixelSample;
+
+use crate::query::Query;
 use crate::rays::InputRay;
 use crate::scene::Scene;
 use crate::surface::{AttributeSet, SurfaceHit};
@@ -55,9 +61,10 @@ pub trait Format: Sync {
     fn end(&self, records: u64, out: &mut Vec<u8>);
 }
 
-/// `--format jsonl|json|csv`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// The hit-record formats (`--format jsonl|json|csv`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum OutputFormat {
+    #[default]
     Jsonl,
     Json,
     Csv,
@@ -154,16 +161,6 @@ impl Field {
             Field::Ray | Field::Id | Field::Pixel | Field::Hit | Field::Count
         )
     }
-}
-
-/// The query a run answers, which decides the record shape.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum Query {
-    #[default]
-    Closest,
-    Any,
-    All,
-    Count,
 }
 
 /// Fields in output order, plus what the run knows about its rays.

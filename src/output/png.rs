@@ -12,15 +12,16 @@
 //! as the EXR, so the preview never shows anything the EXR does not hold.
 
 use crate::Error;
-use crate::output::exr::channels::PixelSample;
+use crate::output::PixelSample;
 use std::path::Path;
 
 /// Background for pixels whose ray hit nothing.
 pub const BACKGROUND: [u8; 3] = [64, 64, 64];
 
-/// `--pass`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The pass a preview shows (`--pass`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Pass {
+    #[default]
     Depth,
     Normal,
     Uv,
@@ -28,25 +29,6 @@ pub enum Pass {
     Mesh,
     Instance,
     Facing,
-}
-
-impl Pass {
-    pub fn parse(s: &str) -> Result<Pass, String> {
-        Ok(match s {
-            "depth" => Pass::Depth,
-            "normal" => Pass::Normal,
-            "uv" => Pass::Uv,
-            "triangle" => Pass::Triangle,
-            "mesh" => Pass::Mesh,
-            "instance" => Pass::Instance,
-            "facing" => Pass::Facing,
-            _ => {
-                return Err(format!(
-                    "--pass: {s:?} is not one of depth, normal, uv, triangle, mesh, instance, facing"
-                ));
-            }
-        })
-    }
 }
 
 /// A preview being filled row by row.
@@ -237,6 +219,5 @@ mod tests {
         assert_eq!(&rgb[3..6], &BACKGROUND);
         assert_eq!(&rgb[6..9], &colour_map(0.0));
         assert_eq!(colour(Pass::Normal, &PixelSample::MISS), BACKGROUND);
-        assert!(Pass::parse("bogus").unwrap_err().starts_with("--pass:"));
     }
 }

@@ -23,7 +23,6 @@ mod build;
 pub mod spec;
 
 use crate::Error;
-use crate::cli::CameraArgs;
 use crate::rays::{Ray, RayDefaults, make_ray};
 use crate::scene::Scene;
 use glam::{DVec3, Vec3};
@@ -70,13 +69,6 @@ pub struct Camera {
 }
 
 impl Camera {
-    /// The camera the flags (and `--camera FILE`) describe; `scene` is used for
-    /// auto-framing and glTF cameras.
-    pub fn from_args(args: &CameraArgs, scene: Option<&Scene>) -> Result<Camera, Error> {
-        let spec = Spec::from_args(args)?;
-        Camera::from_spec(&spec, scene)
-    }
-
     /// The camera a parsed [`Spec`] describes.
     pub fn from_spec(spec: &Spec, scene: Option<&Scene>) -> Result<Camera, Error> {
         let camera = build::build(spec, scene)?;

@@ -88,7 +88,7 @@ pub trait RaySource: Send {
 }
 
 /// Input formats.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RayFormat {
     Csv,
     Jsonl,

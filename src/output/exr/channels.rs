@@ -1,5 +1,5 @@
-//! The render passes: what one pixel's ray found ([`PixelSample`]), the channels a
-//! render can write, their names in both layouts, and `--channels` selection.
+//! The render passes: the channels a render can write (each a view of a
+//! [`PixelSample`]), their names in both layouts, and `--channels` selection.
 //!
 //! | raypick | blender layout | type | miss |
 //! |---|---|---|---|
@@ -23,44 +23,7 @@
 //! group (`P`, `N`, `Ng`, `uv`, `bary`, or the name of a one-channel pass), or
 //! `all`.
 
-use crate::scene::NONE;
-
-/// Everything about one pixel that a channel or a preview can show.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PixelSample {
-    pub hit: bool,
-    /// Planar depth along the optical axis (range for panoramas).
-    pub z: f32,
-    pub range: f32,
-    pub position: [f32; 3],
-    pub normal: [f32; 3],
-    pub geometric_normal: [f32; 3],
-    pub uv: [f32; 2],
-    pub bary: [f32; 2],
-    pub triangle: u32,
-    pub mesh: u32,
-    pub instance: u32,
-    /// 1 front, -1 back, 0 miss.
-    pub facing: f32,
-}
-
-impl PixelSample {
-    /// What a ray that hits nothing leaves in every channel.
-    pub const MISS: PixelSample = PixelSample {
-        hit: false,
-        z: f32::INFINITY,
-        range: f32::INFINITY,
-        position: [0.0; 3],
-        normal: [0.0; 3],
-        geometric_normal: [0.0; 3],
-        uv: [0.0; 2],
-        bary: [0.0; 2],
-        triangle: NONE,
-        mesh: NONE,
-        instance: NONE,
-        facing: 0.0,
-    };
-}
+pub use crate::output::pixel::PixelSample;
 
 /// One channel of the EXR.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -92,16 +55,6 @@ pub enum Channel {
 pub enum Layout {
     Raypick,
     Blender,
-}
-
-impl Layout {
-    pub fn parse(s: &str) -> Result<Layout, String> {
-        match s {
-            "raypick" => Ok(Layout::Raypick),
-            "blender" => Ok(Layout::Blender),
-            _ => Err(format!("--layout: {s:?} is not raypick or blender")),
-        }
-    }
 }
 
 /// A channel's value at one pixel.

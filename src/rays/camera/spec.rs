@@ -11,7 +11,6 @@
 //! may also be written as the flag's text (`"1,2,3"`). Unknown keys are errors.
 
 use crate::Error;
-use crate::cli::CameraArgs;
 use glam::DVec3;
 use serde_json::Value;
 use std::path::Path;
@@ -58,13 +57,20 @@ pub const FIELDS: [&str; 13] = [
 ];
 
 impl Spec {
-    /// The camera file (if any) overlaid with the flags.
-    pub fn from_args(args: &CameraArgs) -> Result<Spec, Error> {
-        let mut spec = match &args.camera {
+    /// The camera file (if any) overlaid with the flags, given as `(field, text)`
+    /// pairs in [`FIELDS`]' spelling: `("eye", "1,2,3")`, `("fov", "30")`,
+    /// `("opengl", "true")`.
+    pub fn from_flags<'a>(
+        camera_file: Option<&Path>,
+        flags: impl IntoIterator<Item = (&'static str, &'a str)>,
+    ) -> Result<Spec, Error> {
+        let mut spec = match camera_file {
             Some(path) => Spec::from_file(path)?,
             None => Spec::default(),
         };
-        spec.overlay_flags(args)?;
+        for (field, text) in flags {
+            spec.set_flag(field, text)?;
+        }
         Ok(spec)
     }
 
@@ -106,71 +112,46 @@ impl Spec {
             .collect()
     }
 
-    fn overlay_flags(&mut self, a: &CameraArgs) -> Result<(), Error> {
-        let flag = |f: &str| format!("--{}", f.replace('_', "-"));
-        let mut flags: Vec<&'static str> = Vec::new();
-        let mut took = |f: &'static str| flags.push(f);
-        if let Some(s) = &a.eye {
-            self.eye = Some(parse_vec3(s).map_err(|m| usage(&flag("eye"), m))?);
-            took("eye");
+    /// Sets `field` from a flag's text; the field is no longer the camera file's.
+    pub fn set_flag(&mut self, field: &'static str, text: &str) -> Result<(), Error> {
+        let flag = format!("--{}", field.replace('_', "-"));
+        let fail = |m: String| usage(&flag, m);
+        // Numbers of one value are read as f32, the precision the command line
+        // has always given them.
+        let number = |t: &str| {
+            t.trim()
+                .parse::<f32>()
+                .map(f64::from)
+                .map_err(|_| format!("{t:?} is not a number"))
+        };
+        let boolean = |t: &str| match t.trim() {
+            "true" | "1" => Ok(true),
+            "false" | "0" => Ok(false),
+            _ => Err(format!("{t:?} is not true or false")),
+        };
+        match field {
+            "eye" => self.eye = Some(parse_vec3(text).map_err(fail)?),
+            "target" => self.target = Some(parse_vec3(text).map_err(fail)?),
+            "up" => self.up = Some(parse_vec3(text).map_err(fail)?),
+            "fov" => self.fov = Some(number(text).map_err(fail)?),
+            "size" => self.size = Some(parse_size(text).map_err(fail)?),
+            "intrinsics" => self.intrinsics = Some(parse_list::<4>(text).map_err(fail)?),
+            "camera_to_world" => self.camera_to_world = Some(parse_list(text).map_err(fail)?),
+            "world_to_camera" => self.world_to_camera = Some(parse_list(text).map_err(fail)?),
+            "opengl" => self.opengl = boolean(text).map_err(fail)?,
+            "ortho" => self.ortho = Some(number(text).map_err(fail)?),
+            "equirect" => self.equirect = boolean(text).map_err(fail)?,
+            "gltf_camera" => self.gltf_camera = Some(text.to_string()),
+            "pixel_center" => {
+                self.pixel_center = Some(match text.trim() {
+                    "0" => false,
+                    "1" => true,
+                    _ => return Err(fail(format!("{text} is not 0 or 1"))),
+                })
+            }
+            _ => return Err(Error::usage(format!("unknown camera field {field:?}"))),
         }
-        if let Some(s) = &a.target {
-            self.target = Some(parse_vec3(s).map_err(|m| usage(&flag("target"), m))?);
-            took("target");
-        }
-        if let Some(s) = &a.up {
-            self.up = Some(parse_vec3(s).map_err(|m| usage(&flag("up"), m))?);
-            took("up");
-        }
-        if let Some(x) = a.fov {
-            self.fov = Some(x as f64);
-            took("fov");
-        }
-        if let Some(s) = &a.size {
-            self.size = Some(parse_size(s).map_err(|m| usage(&flag("size"), m))?);
-            took("size");
-        }
-        if let Some(s) = &a.intrinsics {
-            let v = parse_list::<4>(s).map_err(|m| usage(&flag("intrinsics"), m))?;
-            self.intrinsics = Some(v);
-            took("intrinsics");
-        }
-        if let Some(s) = &a.camera_to_world {
-            let v = parse_list::<16>(s).map_err(|m| usage(&flag("camera_to_world"), m))?;
-            self.camera_to_world = Some(v);
-            took("camera_to_world");
-        }
-        if let Some(s) = &a.world_to_camera {
-            let v = parse_list::<16>(s).map_err(|m| usage(&flag("world_to_camera"), m))?;
-            self.world_to_camera = Some(v);
-            took("world_to_camera");
-        }
-        if a.opengl {
-            self.opengl = true;
-            took("opengl");
-        }
-        if let Some(x) = a.ortho {
-            self.ortho = Some(x as f64);
-            took("ortho");
-        }
-        if a.equirect {
-            self.equirect = true;
-            took("equirect");
-        }
-        if let Some(s) = &a.gltf_camera {
-            self.gltf_camera = Some(s.clone());
-            took("gltf_camera");
-        }
-        if let Some(p) = a.pixel_center {
-            self.pixel_center = Some(match p {
-                0 => false,
-                1 => true,
-                _ => return Err(usage("--pixel-center", format!("{p} is not 0 or 1"))),
-            });
-            took("pixel_center");
-        }
-        // A flag overrides the file: the field is no longer the file's.
-        self.from_file.retain(|f| !flags.contains(f));
+        self.from_file.retain(|f| *f != field);
         Ok(())
     }
 
@@ -360,21 +341,14 @@ mod tests {
 
     #[test]
     fn flags_parse_and_name_themselves() {
-        let args = CameraArgs {
-            eye: Some("1,2,3".into()),
-            size: Some("640x480".into()),
-            ..CameraArgs::default()
-        };
-        let s = Spec::from_args(&args).unwrap();
+        let s = Spec::from_flags(None, [("eye", "1,2,3"), ("size", "640x480")]).unwrap();
         assert_eq!(s.eye, Some(DVec3::new(1.0, 2.0, 3.0)));
         assert_eq!(s.size, Some([640, 480]));
         assert_eq!(s.name("camera_to_world"), "--camera-to-world");
         assert_eq!(s.given(), vec!["eye", "size"]);
-        let bad = CameraArgs {
-            eye: Some("1,2".into()),
-            ..CameraArgs::default()
-        };
-        let e = Spec::from_args(&bad).unwrap_err().to_string();
+        let e = Spec::from_flags(None, [("eye", "1,2")])
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("--eye: expected 3 numbers"), "{e}");
     }
 

@@ -1,5 +1,6 @@
 //! Camera math against hand-computed rays, one model at a time, and the errors.
 
+use super::spec::FIELDS;
 use super::*;
 use crate::scene::{Projection as GltfProjection, SceneCamera};
 use glam::{Mat4, Quat};
@@ -566,23 +567,20 @@ fn as_flags_recreates_the_camera() {
     ] {
         let flags = c.as_flags();
         let mut words = flags.split(' ');
-        let mut args = crate::cli::CameraArgs::default();
+        let mut spec = Spec::default();
         while let Some(flag) = words.next() {
-            if flag == "--equirect" {
-                args.equirect = true;
-                continue;
-            }
-            let v = words.next().map(String::from);
-            match flag {
-                "--camera-to-world" => args.camera_to_world = v,
-                "--intrinsics" => args.intrinsics = v,
-                "--ortho" => args.ortho = v.map(|v| v.parse().unwrap()),
-                "--size" => args.size = v,
-                "--pixel-center" => args.pixel_center = v.map(|v| v.parse().unwrap()),
-                other => panic!("{other}"),
-            }
+            let field = FIELDS
+                .iter()
+                .find(|f| flag == format!("--{}", f.replace('_', "-")))
+                .unwrap_or_else(|| panic!("{flag}"));
+            let text = if flag == "--equirect" {
+                "true"
+            } else {
+                words.next().unwrap()
+            };
+            spec.set_flag(field, text).unwrap();
         }
-        let again = Camera::from_args(&args, None).unwrap();
+        let again = Camera::from_spec(&spec, None).unwrap();
         assert_eq!(
             (again.width, again.height, again.offset),
             (c.width, c.height, c.offset)

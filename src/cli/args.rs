@@ -1,16 +1,141 @@
-//! The command line, as clap sees it: raw flags, no validation beyond types.
+//! The command line as clap sees it: raw flags, checked for type only.
 //!
-//! Names follow ../shared/DESIGN.md ("Commands"); users' scripts depend on them.
-//! Combinations and value ranges are checked by the commands themselves, which name
-//! the flag in their errors.
+//! Users' scripts depend on these names (docs/ describes them). Ranges and
+//! combinations are checked in [`super::config`], which turns these raw flags into
+//! the library's settings; the enums here mirror the library's and convert into
+//! them, so the library never sees clap.
 
-use crate::bvh::BuildQuality;
-use crate::intersect::KernelKind;
-use crate::output::{OutputFormat, Query};
-use crate::rays::RayFormat;
-use crate::trace::Cull;
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use raypick::{bvh, intersect, output, query, rays, stream};
 use std::path::PathBuf;
+
+/// A clap enum that mirrors a library enum variant for variant, and converts.
+macro_rules! choice {
+    ($(#[$m:meta])* $name:ident => $target:path { $($(#[$vm:meta])* $variant:ident),* $(,)? }) => {
+        $(#[$m])*
+        #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum $name {
+            $($(#[$vm])* $variant),*
+        }
+
+        impl From<$name> for $target {
+            fn from(v: $name) -> $target {
+                match v {
+                    $($name::$variant => <$target>::$variant),*
+                }
+            }
+        }
+    };
+}
+
+choice!(
+    /// The question asked of every ray.
+    Query => query::Query {
+        /// The nearest hit.
+        Closest,
+        /// Some hit (an occlusion test).
+        Any,
+        /// Every hit, sorted by t.
+        All,
+        /// Surface crossings.
+        Count,
+    }
+);
+
+choice!(
+    /// The questions `bench` times.
+    BenchQuery => query::Query {
+        /// The nearest hit.
+        Closest,
+        /// Some hit (an occlusion test).
+        Any,
+    }
+);
+
+choice!(
+    /// Hit-record formats.
+    OutputFormat => output::OutputFormat { Jsonl, Json, Csv }
+);
+
+choice!(
+    /// Ray formats.
+    RayFormat => rays::RayFormat { Csv, Jsonl, Json }
+);
+
+choice!(
+    /// Which side's hits are dropped.
+    Cull => query::Cull {
+        /// Keep every hit.
+        None,
+        /// Drop hits on back faces.
+        Back,
+        /// Drop hits on front faces.
+        Front,
+    }
+);
+
+choice!(
+    /// Ray-triangle kernels.
+    KernelKind => intersect::KernelKind {
+        /// No ray slips through a shared edge or vertex (Woop, Benthin, Wald 2013).
+        Watertight,
+        /// The seed method: ray-plane intersection, then barycentric coordinates.
+        Seed,
+    }
+);
+
+choice!(
+    /// BVH build effort.
+    BuildQuality => bvh::BuildQuality {
+        /// By the amount of work: the fastest build for few rays, else high.
+        Auto,
+        /// PLOC, short search radius.
+        Fastest,
+        /// PLOC plus a little reinsertion.
+        Fast,
+        /// PLOC plus more reinsertion.
+        Medium,
+        /// Top-down binned SAH: the best tree.
+        High,
+    }
+);
+
+choice!(
+    /// Keep or drop the records of rays that hit nothing.
+    Misses => stream::Misses { Keep, Drop }
+);
+
+choice!(
+    /// What a bad ray line does.
+    OnError => stream::OnError {
+        /// Stop with exit code 2 at the first bad ray.
+        Fail,
+        /// Drop bad rays with a warning.
+        Skip,
+        /// Write an error record and go on.
+        Record,
+    }
+);
+
+choice!(
+    /// EXR channel naming.
+    Layout => output::exr::channels::Layout {
+        /// Z, N.X, uv.U, ...
+        Raypick,
+        /// Blender's multilayer names: ViewLayer.Depth.Z, ViewLayer.Normal.X, ...
+        Blender,
+    }
+);
+
+choice!(
+    /// EXR compression.
+    Compression => output::exr::ExrCompression { None, Rle, Zips, Zip, Piz, Pxr24, B44, B44a }
+);
+
+choice!(
+    /// The pass a PNG preview shows.
+    Pass => output::png::Pass { Depth, Normal, Uv, Triangle, Mesh, Instance, Facing }
+);
 
 #[derive(Parser, Debug)]
 #[command(
@@ -112,22 +237,6 @@ pub struct QueryArgs {
     pub stats: bool,
 }
 
-#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Misses {
-    Keep,
-    Drop,
-}
-
-#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OnError {
-    /// Stop with exit code 2 at the first bad ray.
-    Fail,
-    /// Drop bad rays with a warning.
-    Skip,
-    /// Write an error record and go on.
-    Record,
-}
-
 #[derive(Args, Debug)]
 pub struct CastArgs {
     pub mesh: PathBuf,
@@ -144,7 +253,7 @@ pub struct CastArgs {
     pub on_error: OnError,
 }
 
-/// Camera options (DESIGN.md, "Cameras").
+/// Camera options (docs/rays.md, "Cameras").
 #[derive(Args, Debug, Clone, Default)]
 pub struct CameraArgs {
     /// Camera position (look-at; default: auto-framed 3/4 view of the scene).
@@ -206,18 +315,18 @@ pub struct RenderArgs {
     /// Store float channels as half floats.
     #[arg(long)]
     pub half: bool,
-    /// EXR compression: none, rle, zips, zip, piz, pxr24, b44, b44a.
-    #[arg(long, default_value = "zip")]
-    pub compression: String,
-    /// Channel naming: raypick (Z, N.X, ...) or blender (ViewLayer.Depth.Z, ...).
-    #[arg(long, default_value = "raypick")]
-    pub layout: String,
+    /// EXR compression.
+    #[arg(long, value_enum, default_value_t = Compression::Zip)]
+    pub compression: Compression,
+    /// Channel naming.
+    #[arg(long, value_enum, default_value_t = Layout::Raypick)]
+    pub layout: Layout,
     /// Also write an 8-bit PNG of one pass.
     #[arg(long, value_name = "PNG")]
     pub preview: Option<PathBuf>,
-    /// Pass for the preview: depth, normal, uv, triangle, mesh, instance, facing.
-    #[arg(long, default_value = "depth", requires = "preview")]
-    pub pass: String,
+    /// Pass for the preview.
+    #[arg(long, value_enum, default_value_t = Pass::Depth, requires = "preview")]
+    pub pass: Pass,
     #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
     pub kernel: KernelKind,
     #[arg(long, value_enum, default_value_t = Cull::None)]
@@ -265,11 +374,14 @@ pub struct BenchArgs {
     pub seed: u64,
     #[command(flatten)]
     pub camera: CameraArgs,
-    #[arg(long, value_enum, default_value_t = Query::Closest)]
-    pub query: Query,
+    #[arg(long, value_enum, default_value_t = BenchQuery::Closest)]
+    pub query: BenchQuery,
     /// Trace this many times; the median is reported.
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
+    /// Drop hits on this side.
+    #[arg(long, value_enum, default_value_t = Cull::None)]
+    pub cull: Cull,
     #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
     pub kernel: KernelKind,
     #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]

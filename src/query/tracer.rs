@@ -1,13 +1,12 @@
-//! Tracing one ray against a scene: the query, the kernel and culling, chosen once.
+//! Tracing rays against a scene: the kernel and culling chosen once, every query.
 //!
-//! [`Tracer`] is what `cast`, `pick`, `render` and `bench` share: it dispatches the
-//! kernel choice to a monomorphised BVH walk and applies `--cull` with the facing
-//! rule of [`crate::surface`], so every command answers the same question the same
-//! way.
+//! A [`Tracer`] dispatches the kernel choice to a monomorphised BVH walk and applies
+//! culling with the facing rule of [`crate::surface`], so every command and every
+//! caller of the library answers the same question the same way.
 
+use super::{Cull, Query, Traced};
 use crate::bvh::{Bvh, Hit};
 use crate::intersect::{KernelKind, Seed, Watertight};
-use crate::output::Query;
 use crate::rays::{Ray, order};
 use crate::scene::Scene;
 use crate::surface;
@@ -15,29 +14,11 @@ use rayon::prelude::*;
 
 /// Rays per parallel task of [`Tracer::closest_batch`].
 const TASK: usize = 256;
-/// Batches at least this large are sorted first: smaller ones gain too little
-/// (measured on 1M random rays: sorted 4096 at a time +6%, 32768 +11%, all +25%).
+/// Batches at least this large are traced in coherent order; for smaller ones the
+/// sort costs about what it saves (docs/performance.md).
 const SORT_MIN: usize = 4096;
 
-/// `--cull none|back|front`: which side's hits are dropped.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum Cull {
-    #[default]
-    None,
-    Back,
-    Front,
-}
-
-/// The answer to one query for one ray.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Traced {
-    /// closest / any: at most one hit.
-    One(Option<Hit>),
-    /// all: every hit, sorted by t.
-    All(Vec<Hit>),
-    Count(u32),
-}
-
+/// The scene, its BVH, and how rays are tested: the one object every query runs on.
 #[derive(Clone, Copy)]
 pub struct Tracer<'a> {
     pub scene: &'a Scene,
@@ -170,7 +151,7 @@ impl<'a> Tracer<'a> {
             KernelKind::Watertight => self.bvh.all(Watertight, &r, |_| true, scratch),
             KernelKind::Seed => self.bvh.all(Seed, &r, |_| true, scratch),
         }
-        crate::crossing::count(scratch, self.scene, ray.direction)
+        super::crossing::count(scratch, self.scene, ray.direction)
     }
 
     pub fn trace(&self, query: Query, ray: &Ray) -> Traced {

@@ -1,0 +1,386 @@
+//! The streaming pipeline: rays in, hit records out, in input order, with bounded
+//! memory.
+//!
+//! [`run`] takes a chunk of rays from a [`RaySource`], traces it in parallel, turns
+//! the answers into records and formats them in parallel, and hands the bytes to a
+//! writer thread that writes them in input order while the next chunk is traced.
+//! Memory holds the chunk being traced, the chunk being written and what the
+//! source reads ahead, whatever the number of rays; the bytes written do not depend
+//! on the number of threads. A co-process that sends one ray and waits for its
+//! answer gets it: a source ends a chunk where its buffered input ends, and every
+//! chunk is flushed once written.
+//!
+//! Bad rays (an [`InputRay`] whose `ray` is an error) stop the run after everything
+//! before them is written ([`OnError::Fail`]), are dropped with a warning
+//! ([`OnError::Skip`]) or become error records ([`OnError::Record`]).
+
+use crate::output::{Destination, Format, OutputFormat, Record, Schema};
+use crate::query::{Query, Traced, Tracer};
+use crate::rays::{InputRay, RaySource};
+use crate::{Error, surface};
+use rayon::prelude::*;
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::time::Instant;
+
+/// Rays per chunk: enough to keep every core busy, few enough to bound memory.
+pub const CHUNK: usize = 1 << 16;
+
+/// Chunks a reading thread keeps ready ahead of the one being traced.
+pub const READ_AHEAD: usize = 2;
+
+/// Rays per parallel formatting task of a chunk.
+const PIECE: usize = 1024;
+
+/// Whether rays that hit nothing get a record.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Misses {
+    #[default]
+    Keep,
+    Drop,
+}
+
+/// What a bad ray does to the run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OnError {
+    /// Stop with an error naming the line, after the records before it.
+    #[default]
+    Fail,
+    /// Drop the ray with a warning.
+    Skip,
+    /// Write an error record and go on.
+    Record,
+}
+
+/// How a run turns answers into records.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StreamOptions {
+    pub query: Query,
+    pub misses: Misses,
+    pub on_error: OnError,
+    pub format: OutputFormat,
+}
+
+/// What a run did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counts {
+    /// Input rays seen, bad ones included.
+    pub rays: u64,
+    /// Hits reported (rays with a hit, for `count` rays with a crossing).
+    pub hits: u64,
+    /// Bad rays.
+    pub errors: u64,
+}
+
+/// Seconds a run spent reading, tracing and writing (the writer runs beside the
+/// tracing, so these can add up to more than the run took).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timings {
+    pub read: f64,
+    pub trace: f64,
+    pub write: f64,
+}
+
+/// Where a run tells its caller about its progress and its warnings. Both
+/// methods do nothing by default.
+pub trait Report: Sync {
+    /// A warning about the input (`rays.csv:17: skipped: ...`), given just before
+    /// the records of its chunk are written.
+    fn warning(&self, _message: &str) {}
+
+    /// Called after each chunk is handed to the writer, with the counts so far.
+    fn progress(&self, _counts: &Counts) {}
+}
+
+/// A [`Report`] that ignores everything.
+pub struct Silent;
+
+impl Report for Silent {}
+
+/// A chunk for the writer thread: its warnings and its bytes.
+type Written = (Vec<String>, Vec<Vec<u8>>);
+
+/// Streams every ray of `source` through `tracer` into `out`, formatted by
+/// `options.format` with the fields of `schema`. The `id` and `pixel` columns of
+/// CSV are fixed by the first chunk (they appear when its rays carry them).
+pub fn run(
+    tracer: &Tracer,
+    source: &mut dyn RaySource,
+    schema: &mut Schema,
+    options: &StreamOptions,
+    out: &mut Destination,
+    report: &dyn Report,
+) -> Result<(Counts, Timings), Error> {
+    let mut times = Timings::default();
+    let mut chunk: Vec<InputRay> = Vec::with_capacity(CHUNK);
+    let t = Instant::now();
+    let more = source.next_chunk(CHUNK, &mut chunk)?;
+    times.read += t.elapsed().as_secs_f64();
+    schema.has_id = chunk.iter().any(|r| r.id.is_some());
+    schema.has_pixel = chunk.iter().any(|r| r.pixel.is_some());
+    schema.error_column = options.on_error == OnError::Record;
+    let schema: &Schema = schema;
+    let format = options.format.make(schema, tracer.scene);
+    let run = Run {
+        tracer,
+        schema,
+        options,
+        format: format.as_ref(),
+        name: source.name().to_string(),
+    };
+    let mut bytes = Vec::new();
+    run.format.begin(&mut bytes);
+    out.write(&bytes)?;
+    let mut state = State {
+        counts: Counts::default(),
+        records: 0,
+        times,
+    };
+    let (outcome, writing) = with_writer(out, report, |to_writer| {
+        run.chunks(source, chunk, more, &mut state, to_writer, report)
+    });
+    state.times.write += writing;
+    // A run stopped by a bad ray still closes its JSON array.
+    if matches!(outcome, Err(Error::BrokenPipe)) {
+        return Err(Error::BrokenPipe);
+    }
+    bytes.clear();
+    run.format.end(state.records, &mut bytes);
+    out.write(&bytes)?;
+    outcome.map(|()| (state.counts, state.times))
+}
+
+/// Runs `produce` with a sender to a writer thread that writes each chunk to `out`
+/// in order and flushes it (at most one chunk waits). A write error comes before
+/// any error of `produce` in input order, so it wins. Returns the outcome and the
+/// writer's busy seconds.
+fn with_writer(
+    out: &mut Destination,
+    report: &dyn Report,
+    produce: impl FnOnce(&SyncSender<Written>) -> Result<(), Error>,
+) -> (Result<(), Error>, f64) {
+    std::thread::scope(|scope| {
+        let (to_writer, chunks) = sync_channel::<Written>(0);
+        let writer = scope.spawn(move || -> (Result<(), Error>, f64) {
+            let mut busy = 0.0;
+            for (warnings, pieces) in chunks {
+                for w in &warnings {
+                    report.warning(w);
+                }
+                let t = Instant::now();
+                let r = pieces
+                    .iter()
+                    .try_for_each(|piece| out.write(piece))
+                    .and_then(|()| out.finish());
+                busy += t.elapsed().as_secs_f64();
+                if r.is_err() {
+                    return (r, busy);
+                }
+            }
+            (Ok(()), busy)
+        });
+        let produced = produce(&to_writer);
+        drop(to_writer);
+        let (wrote, busy) = writer
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p));
+        (wrote.and(produced), busy)
+    })
+}
+
+/// What a run keeps from chunk to chunk.
+struct State {
+    counts: Counts,
+    /// Records written so far (the global index of the next one).
+    records: u64,
+    times: Timings,
+}
+
+/// What stays the same for the whole run.
+struct Run<'a> {
+    tracer: &'a Tracer<'a>,
+    schema: &'a Schema,
+    options: &'a StreamOptions,
+    format: &'a dyn Format,
+    name: String,
+}
+
+impl Run<'_> {
+    /// Traces, formats and sends every chunk, starting with `chunk`.
+    fn chunks(
+        &self,
+        source: &mut dyn RaySource,
+        mut chunk: Vec<InputRay>,
+        mut more: bool,
+        state: &mut State,
+        to_writer: &SyncSender<Written>,
+        report: &dyn Report,
+    ) -> Result<(), Error> {
+        while more && !chunk.is_empty() {
+            let stop = match self.options.on_error {
+                OnError::Fail => chunk.iter().position(|r| r.ray.is_err()),
+                _ => None,
+            };
+            let todo = &chunk[..stop.unwrap_or(chunk.len())];
+            let t = Instant::now();
+            let pieces = self.chunk(todo, state);
+            state.times.trace += t.elapsed().as_secs_f64();
+            if to_writer.send((self.warnings(todo), pieces)).is_err() {
+                // The writer stopped: its error is the run's.
+                return Ok(());
+            }
+            report.progress(&state.counts);
+            if let Some(i) = stop {
+                let bad = &chunk[i];
+                return Err(Error::Ray {
+                    source_name: self.name.clone(),
+                    line: bad.line,
+                    message: bad.ray.as_ref().unwrap_err().clone(),
+                });
+            }
+            chunk.clear();
+            let t = Instant::now();
+            more = source.next_chunk(CHUNK, &mut chunk)?;
+            state.times.read += t.elapsed().as_secs_f64();
+        }
+        Ok(())
+    }
+
+    /// The `--on-error skip` warnings of a chunk.
+    fn warnings(&self, todo: &[InputRay]) -> Vec<String> {
+        if self.options.on_error != OnError::Skip {
+            return Vec::new();
+        }
+        todo.iter()
+            .filter_map(|r| r.ray.as_ref().err().map(|m| (r.line, m)))
+            .map(|(line, m)| format!("{}:{line}: skipped: {m}", self.name))
+            .collect()
+    }
+
+    /// Traces a chunk, then formats it in pieces with every record's index in the
+    /// whole output; returns the pieces' bytes in order.
+    fn chunk(&self, todo: &[InputRay], state: &mut State) -> Vec<Vec<u8>> {
+        let answers = self.trace(todo);
+        let mut starts = Vec::with_capacity(todo.len().div_ceil(PIECE));
+        for piece in answers.chunks(PIECE) {
+            starts.push(state.records);
+            state.records += piece.iter().map(|a| self.records_of(a)).sum::<u64>();
+        }
+        let pieces: Vec<(Vec<u8>, Counts)> = todo
+            .par_chunks(PIECE)
+            .zip(answers.par_chunks(PIECE))
+            .zip(starts.par_iter())
+            .map(|((rays, answers), &start)| self.format_piece(rays, answers, start))
+            .collect();
+        pieces
+            .into_iter()
+            .map(|(bytes, c)| {
+                state.counts.rays += c.rays;
+                state.counts.hits += c.hits;
+                state.counts.errors += c.errors;
+                bytes
+            })
+            .collect()
+    }
+
+    /// Every ray's answer (`None` for a bad ray). Closest and any are traced for
+    /// the whole chunk at once (a large batch of incoherent rays is sorted first,
+    /// and groups of rays walk the tree together; the answers are those of one ray
+    /// at a time); all and count ray by ray, in parallel.
+    fn trace(&self, todo: &[InputRay]) -> Vec<Option<Traced>> {
+        let query = self.options.query;
+        if !matches!(query, Query::Closest | Query::Any) {
+            return todo
+                .par_iter()
+                .with_min_len(64)
+                .map(|i| i.ray.as_ref().ok().map(|r| self.tracer.trace(query, r)))
+                .collect();
+        }
+        let rays: Vec<crate::Ray> = todo
+            .iter()
+            .filter_map(|i| i.ray.as_ref().ok().copied())
+            .collect();
+        let mut hits = vec![None; rays.len()];
+        if query == Query::Any {
+            self.tracer.any_batch(&rays, &mut hits);
+        } else {
+            self.tracer.closest_batch(&rays, &mut hits);
+        }
+        let mut hits = hits.into_iter();
+        todo.iter()
+            .map(|i| i.ray.is_ok().then(|| Traced::One(hits.next().flatten())))
+            .collect()
+    }
+
+    /// How many records an answer becomes.
+    fn records_of(&self, answer: &Option<Traced>) -> u64 {
+        let keep_misses = (self.options.misses == Misses::Keep) as u64;
+        match answer {
+            None => (self.options.on_error == OnError::Record) as u64,
+            Some(Traced::One(Some(_)) | Traced::Count(_)) => 1,
+            Some(Traced::All(hits)) if !hits.is_empty() => hits.len() as u64,
+            Some(Traced::One(None) | Traced::All(_)) => keep_misses,
+        }
+    }
+
+    /// Formats a run of consecutive rays whose first record has index `index`.
+    fn format_piece(
+        &self,
+        rays: &[InputRay],
+        answers: &[Option<Traced>],
+        mut index: u64,
+    ) -> (Vec<u8>, Counts) {
+        let mut bytes = Vec::with_capacity(rays.len() * 160);
+        let mut counts = Counts::default();
+        let mut emit = |rec: &Record, bytes: &mut Vec<u8>| {
+            self.format.record(rec, index, bytes);
+            index += 1;
+        };
+        for (input, answer) in rays.iter().zip(answers) {
+            counts.rays += 1;
+            let (Ok(ray), Some(answer)) = (&input.ray, answer) else {
+                counts.errors += 1;
+                if let (Err(message), OnError::Record) = (&input.ray, self.options.on_error) {
+                    emit(&Record::Error { input, message }, &mut bytes);
+                }
+                continue;
+            };
+            let surface_of = |h: &crate::bvh::Hit| {
+                surface::evaluate(self.tracer.scene, h, ray.direction, &self.schema.attributes)
+            };
+            match answer {
+                Traced::One(Some(h)) => {
+                    counts.hits += 1;
+                    let surface = surface_of(h);
+                    let rec = Record::Hit {
+                        input,
+                        hit_index: None,
+                        surface: &surface,
+                    };
+                    emit(&rec, &mut bytes);
+                }
+                Traced::All(hits) if !hits.is_empty() => {
+                    counts.hits += hits.len() as u64;
+                    for (k, h) in hits.iter().enumerate() {
+                        let surface = surface_of(h);
+                        let rec = Record::Hit {
+                            input,
+                            hit_index: Some(k as u32),
+                            surface: &surface,
+                        };
+                        emit(&rec, &mut bytes);
+                    }
+                }
+                &Traced::Count(count) => {
+                    counts.hits += (count > 0) as u64;
+                    emit(&Record::Count { input, count }, &mut bytes);
+                }
+                Traced::One(None) | Traced::All(_) => {
+                    if self.options.misses == Misses::Keep {
+                        emit(&Record::Miss { input }, &mut bytes);
+                    }
+                }
+            }
+        }
+        (bytes, counts)
+    }
+}
