@@ -2,8 +2,8 @@
 //!
 //! The kernels return only `(t, u, v)` and a triangle id; everything a user sees in
 //! a hit record is computed here, once per reported hit (pbrt's split between the
-//! cheap test and the surface interaction). Conventions are those of
-//! seed/NOTES.md: the hit is `(1-u-v)·A + u·B + v·C`, attributes interpolate the same
+//! cheap test and the surface interaction). Conventions (docs/conventions.md):
+//! the hit is `(1-u-v)·A + u·B + v·C`, attributes interpolate the same
 //! way, `front_facing` means the ray sees A, B, C counter-clockwise
 //! (`d · ((B-A)×(C-A)) < 0`), reversed for mirrored glTF instances, and
 //! `geometric_normal` is the unit normal of the front side.

@@ -41,7 +41,7 @@ pub struct Hit {
 }
 
 /// How much effort the builder spends: a better tree traces faster.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BuildQuality {
     /// Pick from the amount of work: few rays, fastest build.
     #[default]

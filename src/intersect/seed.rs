@@ -1,4 +1,5 @@
-//! The seed document's method (seed/NOTES.md, "The method, restored"), kept as the
+//! The seed method (the ray-plane intersection and barycentric coordinates of the
+//! document raypick grew from; docs/kernels.md writes it out), kept as the
 //! reference kernel: intersect the triangle's plane, then compute the barycentric
 //! coordinates of the hit point in the frame (A; AB, AC) and test them.
 //!

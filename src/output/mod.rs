@@ -4,7 +4,7 @@
 //! record into bytes, and since formatting is pure it runs in parallel over a chunk
 //! while the writer stays sequential (output order = input order). A new format is
 //! one file and one arm in [`OutputFormat`]. The [`Schema`] fixes the fields and
-//! their order once per run (DESIGN.md, "Hit records").
+//! their order once per run (docs/hit-records.md).
 
 pub mod csv;
 mod destination;
@@ -276,16 +276,13 @@ fn parse_fields(
 /// or their name (CSV).
 pub fn push_f32(out: &mut Vec<u8>, x: f32, json: bool) {
     if x.is_finite() {
-        let mut buf = [0u8; 24];
-        // SAFETY: Ryū writes at most 16 bytes for an f32 (its own buffer has 24).
-        let len = unsafe { ryu::raw::format32(x, buf.as_mut_ptr()) };
+        let mut ryu = ryu::Buffer::new();
+        let text = ryu.format_finite(x).as_bytes();
         // `2.0` prints as `2`.
-        let len = if buf[..len].ends_with(b".0") {
-            len - 2
-        } else {
-            len
-        };
-        push_prefix(out, &buf, len);
+        let text = text.strip_suffix(b".0").unwrap_or(text);
+        let mut buf = [0u8; 24];
+        buf[..text.len()].copy_from_slice(text);
+        push_prefix(out, &buf, text.len());
     } else if json {
         out.extend_from_slice(b"null");
     } else if x.is_nan() {

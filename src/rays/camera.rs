@@ -17,7 +17,7 @@
 //! origin and the f32 unit direction [`make_ray`] gives. The traced ray is
 //! `make_ray` of those printed numbers, which is exactly what `cast` computes when it
 //! reads them back, so `raypick rays | raypick cast` reproduces `render` bit for bit.
-//! How flags and camera files turn into a camera is [`build`]'s business.
+//! How flags and camera files turn into a camera is `build`'s business.
 
 mod build;
 pub mod spec;

@@ -2,13 +2,12 @@
 //! traced one after another on a thread start near each other and point the same
 //! way, and so walk the same part of the tree while it is still in cache.
 //!
-//! Random rays over a large mesh are bound by memory latency (bench/notes.md): each
-//! one fetches its own nodes and triangles. Grouped by a coarse cell of origin
-//! (within the batch's bounds) and direction, neighbours in the order share most
-//! of their path. The key interleaves 2 bits per dimension (a 6-D Morton code of
-//! 4096 cells); on 1M random rays over a 1.3M-triangle sphere, 2, 3, 4, 5 and 10
-//! bits per dimension traced equally fast, so the cheapest is used: a counting
-//! sort, stable, so rays of one cell keep input order. Only the order changes:
+//! Random rays over a large mesh are bound by memory latency: each one fetches its
+//! own nodes and triangles. Grouped by a coarse cell of origin (within the batch's
+//! bounds) and direction, neighbours in the order share most of their path. The
+//! key interleaves 2 bits per dimension (a 6-D Morton code of 4096 cells; finer
+//! cells traced no faster, docs/performance.md), sorted by a counting sort, stable,
+//! so rays of one cell keep input order. Only the order changes:
 //! every ray still gets the answer it gets alone, and results go back to input
 //! order.
 

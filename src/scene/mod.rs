@@ -42,7 +42,7 @@ pub struct Part {
     /// glTF node index, or [`NONE`] for OBJ.
     pub node: u32,
     pub instance: u32,
-    /// Index into [`Scene::materials`], or [`NONE`].
+    /// Index into [`Tables::materials`], or [`NONE`].
     pub material: u32,
     /// The world matrix has a negative determinant: front and back swap (glTF spec).
     pub mirrored: bool,

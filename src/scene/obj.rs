@@ -1,7 +1,8 @@
 //! Wavefront OBJ loading, through tobj, with the file cleaned first.
 //!
 //! tobj aborts or silently changes geometry on files that real exporters write
-//! (../shared/HAZARDS.md), so the text is prepared before tobj sees it, keeping line
+//! (a panic on an MTL colour with two numbers, index arithmetic that overflows,
+//! the whole load failing on one odd byte), so the text is prepared before tobj sees it, keeping line
 //! numbers intact: UTF-16 and BOMs are decoded, invalid UTF-8 is replaced, backslash
 //! continuations are joined, `l` and `p` elements and `usemtl` without a name are
 //! blanked (lines and points are counted, not triangulated). The clean-up runs in

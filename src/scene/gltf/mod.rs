@@ -1,21 +1,21 @@
 //! glTF 2.0 loading: .gltf with external or data: buffers, and .glb.
 //!
 //! The gltf crate (1.4.1) panics or gives wrong answers on malformed files and on
-//! KHR_mesh_quantization (../shared/HAZARDS.md), so raypick uses it only for what it
+//! KHR_mesh_quantization, so raypick uses it only for what it
 //! does safely: deserialising the JSON into `gltf::json::Root`. Everything else is
 //! done here, checked before it is used:
 //!
-//! - [`container`] reads the file and splits a GLB into its JSON and BIN chunks,
+//! - `container` reads the file and splits a GLB into its JSON and BIN chunks,
 //!   checking every length against the real file size;
-//! - [`buffers`] loads buffer data (GLB BIN, data: URIs, percent-encoded relative
+//! - `buffers` loads buffer data (GLB BIN, data: URIs, percent-encoded relative
 //!   files), never images;
-//! - [`validate`] checks extensions, buffer views and accessors, used or not, like
+//! - `validate` checks extensions, buffer views and accessors, used or not, like
 //!   glTF-Validator does;
-//! - [`accessors`] decodes accessor data (strides, normalized integers, sparse);
-//! - [`mesh`] decodes and checks every primitive of every mesh;
-//! - [`nodes`] walks the scene graph (cycle-safe), computes world transforms,
+//! - `accessors` decodes accessor data (strides, normalized integers, sparse);
+//! - `mesh` decodes and checks every primitive of every mesh;
+//! - `nodes` walks the scene graph (cycle-safe), computes world transforms,
 //!   expands EXT_mesh_gpu_instancing and places cameras;
-//! - [`build`] turns the placed primitives into the flat [`SceneBuilder`].
+//! - `build` turns the placed primitives into the flat [`SceneBuilder`].
 //!
 //! Problems are collected rather than returned at the first one, so a broken file
 //! gets one message listing what is wrong. Only defects confined to unused buffer
