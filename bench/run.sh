@@ -1,16 +1,24 @@
 #!/usr/bin/env bash
 # raypick's benchmark: generates the scenes and rays, runs `raypick bench` and
 # `raypick cast`, and (when Python with embreex is available) Embree on the same
-# scenes and rays in the same run, alternating the two; writes BENCHMARKS.md.
+# scenes and rays in the same run, alternating the two; writes the report with
+# bench/report.py.
 #
-#   bench/run.sh            full run (about 15-20 minutes on 2 cores)
-#   bench/run.sh --quick    smaller scenes and fewer repeats (a few minutes)
+#   bench/run.sh            full run (7-10 minutes on 2 cores, about 1.1 GB of scratch)
+#   bench/run.sh --quick    smaller scenes and fewer repeats
 #   bench/run.sh --no-embree
 #
 # Environment: BENCH_DATA (scratch directory, default target/bench-data),
 # BENCH_VENV (Python venv for embreex/trimesh/numpy, default target/bench-venv;
 # created with pip if missing), BENCH_OUT (the report, default BENCHMARKS.md at the
 # repository root), CARGO_TARGET_DIR, ROUNDS, REPEAT.
+#
+# The raw figures go to $BENCH_DATA/results.jsonl, one JSON object per line, with a
+# last row tagged "run" that records the machine, the date and the versions. When
+# the report is the repository's BENCHMARKS.md, the raw figures are also copied to
+# bench/results.jsonl, the file BENCHMARKS.md is generated from, so
+#   python3 bench/report.py bench/results.jsonl BENCHMARKS.md
+# regenerates it later with the same figures and the same machine and date.
 # CI does not run this; no test depends on timings.
 set -euo pipefail
 
@@ -32,6 +40,7 @@ OUT=$DATA/results.jsonl
 REPORT=${BENCH_OUT:-$ROOT/BENCHMARKS.md}
 mkdir -p "$DATA"
 : > "$OUT"
+STARTED=$(date -u '+%Y-%m-%d %H:%M')
 
 if [ $QUICK = 1 ]; then
   ROUNDS=${ROUNDS:-2}; REPEAT=${REPEAT:-3}
@@ -174,7 +183,38 @@ done
 # ---- report ---------------------------------------------------------------------
 EMBREE_VERSION=""
 [ -n "$PY" ] && EMBREE_VERSION=$("$PY" -c 'import importlib.metadata as m; print("embreex", m.version("embreex"), "trimesh", m.version("trimesh"), "numpy", m.version("numpy"))' 2>/dev/null || true)
-python3 "$ROOT/bench/report.py" "$OUT" "$REPORT" \
-  --quick $QUICK --rounds "$ROUNDS" --repeat "$REPEAT" \
-  --raypick "$("$R" --version)" --rustc "$(rustc --version)" --embree "$EMBREE_VERSION"
-log "wrote $REPORT (raw figures: $OUT)"
+# The facts of this run, so the report describes the machine and time of the
+# figures however late it is regenerated.
+python3 - "$OUT" "$STARTED" "$(date -u '+%Y-%m-%d %H:%M')" "$QUICK" "$ROUNDS" "$REPEAT" \
+  "$("$R" --version)" "$(rustc --version)" "$EMBREE_VERSION" <<'PY'
+import json, os, platform, subprocess, sys
+out, start, end, quick, rounds, repeat, raypick, rustc, embree = sys.argv[1:10]
+def lscpu(field):
+    try:
+        for l in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines():
+            if l.startswith(field + ":"):
+                return l.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "?"
+flags = lscpu("Flags").split()
+try:
+    loadavg = " ".join(open("/proc/loadavg").read().split()[:3])
+except OSError:
+    loadavg = None
+run = {"tag": "run", "date_start": start, "date_end": end, "cpu": lscpu("Model name"),
+       "logical_cpus": os.cpu_count(), "cores_per_socket": lscpu("Core(s) per socket"),
+       "sockets": lscpu("Socket(s)"), "simd": [f for f in ["avx2", "fma", "avx512f"] if f in flags],
+       "os": platform.platform(), "loadavg": loadavg, "quick": int(quick), "rounds": int(rounds),
+       "repeat": int(repeat), "raypick": raypick, "rustc": rustc, "embree": embree}
+with open(out, "a") as f:
+    f.write(json.dumps(run) + "\n")
+PY
+RESULTS=$OUT
+if [ "$(cd "$(dirname "$REPORT")" && pwd)/$(basename "$REPORT")" = "$ROOT/BENCHMARKS.md" ]; then
+  # BENCHMARKS.md is always generated from bench/results.jsonl.
+  RESULTS=$ROOT/bench/results.jsonl
+  cp "$OUT" "$RESULTS"
+fi
+python3 "$ROOT/bench/report.py" "$RESULTS" "$REPORT" > /dev/null
+log "wrote $REPORT (raw figures: $RESULTS)"
