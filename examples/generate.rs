@@ -6,8 +6,8 @@
 //! cargo run --release --example generate -- terrain N OUT.obj          N×N vertex height field, 2(N-1)² triangles
 //! cargo run --release --example generate -- soup N OUT.obj [SEED]      N random triangles in the unit cube
 //! cargo run --release --example generate -- camera W H EYE TARGET FOV OUT.(csv|jsonl)
-//!                                                                      pinhole look-at rays (up +y, FOV vertical, degrees),
-//!                                                                      row-major from the top-left pixel centre
+//!                                                                      the rays `raypick rays --eye EYE --target TARGET
+//!                                                                      --fov FOV --size WxH` prints (up +y, FOV vertical)
 //! cargo run --release --example generate -- random N MESH.obj OUT.(csv|jsonl) [SEED]
 //!                                                                      N rays from a sphere 1.5× the bounding sphere of
 //!                                                                      MESH's vertices, aimed at uniform points in its box
@@ -18,7 +18,8 @@
 //! shortest round-trip form, so raypick and the Embree script read identical rays.
 
 use glam::Vec3;
-use raypick::random::SplitMix64;
+use raypick::rays::camera::{Camera, Spec};
+use raypick::scene::Bounds;
 use std::io::{BufWriter, Write};
 
 fn main() {
@@ -32,9 +33,9 @@ fn main() {
         ["camera", w, h, eye, target, fov, out] => camera(
             w.parse().expect("W"),
             h.parse().expect("H"),
-            vec3(eye),
-            vec3(target),
-            fov.parse().expect("FOV"),
+            eye,
+            target,
+            fov,
             out,
         ),
         ["random", n, mesh, out] => random(n.parse().expect("N"), mesh, out, 7),
@@ -58,12 +59,6 @@ fn main() {
         eprintln!("generate: {e}");
         std::process::exit(1);
     }
-}
-
-fn vec3(s: &str) -> Vec3 {
-    let v: Vec<f32> = s.split(',').map(|x| x.parse().expect("x,y,z")).collect();
-    assert_eq!(v.len(), 3, "expected x,y,z");
-    Vec3::new(v[0], v[1], v[2])
 }
 
 fn open(path: &str) -> std::io::Result<Box<dyn Write>> {
@@ -156,21 +151,10 @@ fn terrain(n: u32, out: &str) -> std::io::Result<()> {
     write_obj(out, &v, &faces)
 }
 
-/// N independent triangles: centres uniform in the unit cube, corners within ±0.01
-/// of the centre (each triangle about 1% of the cube's edge across).
+/// N independent triangles in the unit cube, each about 2% of its edge across.
 fn soup(n: u32, out: &str, seed: u64) -> std::io::Result<()> {
-    let mut rng = SplitMix64::new(seed);
-    let mut v = Vec::with_capacity(3 * n as usize);
-    let mut faces = Vec::with_capacity(n as usize);
-    for i in 0..n {
-        let c = Vec3::new(rng.f32(), rng.f32(), rng.f32());
-        for _ in 0..3 {
-            let d = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 0.02 - 0.01;
-            v.push(c + d);
-        }
-        faces.push([3 * i, 3 * i + 1, 3 * i + 2]);
-    }
-    write_obj(out, &v, &faces)
+    let m = raypick::generate::soup(n as usize, 1.0, 0.02, seed);
+    write_obj(out, &m.positions, &m.triangles)
 }
 
 struct RayWriter {
@@ -219,20 +203,18 @@ impl RayWriter {
     }
 }
 
-fn camera(w: u32, h: u32, eye: Vec3, target: Vec3, fov: f32, out: &str) -> std::io::Result<()> {
+/// The rays `raypick rays --eye EYE --target TARGET --fov FOV --size WxH` prints.
+fn camera(w: u32, h: u32, eye: &str, target: &str, fov: &str, out: &str) -> std::io::Result<()> {
+    let size = format!("{w}x{h}");
+    let flags = [("eye", eye), ("target", target), ("fov", fov), ("size", &size)];
+    let camera = Spec::from_flags(None, flags)
+        .and_then(|spec| Camera::from_spec(&spec, None))
+        .map_err(|e| std::io::Error::other(e.to_string()))?;
     let mut rw = RayWriter::new(out)?;
-    let fwd = (target - eye).normalize();
-    let right = fwd.cross(Vec3::Y).normalize();
-    let up = right.cross(fwd);
-    let half_h = (fov.to_radians() * 0.5).tan();
-    let half_w = half_h * w as f32 / h as f32;
-    for y in 0..h {
-        for x in 0..w {
-            let sx = ((x as f32 + 0.5) / w as f32 * 2.0 - 1.0) * half_w;
-            let sy = (1.0 - (y as f32 + 0.5) / h as f32 * 2.0) * half_h;
-            let d = (fwd + right * sx + up * sy).normalize() + Vec3::ZERO;
-            rw.ray(eye, d)?;
-        }
+    for i in 0..camera.pixels() {
+        let (x, y) = camera.pixel_of(i);
+        let (o, d) = camera.printed(x, y);
+        rw.ray(o, d)?;
     }
     rw.w.flush()
 }
@@ -257,16 +239,12 @@ fn obj_bounds(path: &str) -> std::io::Result<(Vec3, Vec3)> {
 }
 
 fn random(n: u64, mesh: &str, out: &str, seed: u64) -> std::io::Result<()> {
-    let (lo, hi) = obj_bounds(mesh)?;
-    let c = (lo + hi) * 0.5;
-    let r = ((hi - lo).length() * 0.5).max(1e-6);
+    let (min, max) = obj_bounds(mesh)?;
+    let bounds = Bounds { min, max };
     let mut rw = RayWriter::new(out)?;
     for i in 0..n {
-        let mut rng = SplitMix64::new(seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        let o = c + rng.unit_vector() * r * 1.5;
-        let target = lo + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * (hi - lo);
-        let d = (target - o).normalize_or(Vec3::Z) + Vec3::ZERO;
-        rw.ray(o, d)?;
+        let r = raypick::generate::random_ray(&bounds, seed, i);
+        rw.ray(r.origin, r.direction)?;
     }
     rw.w.flush()
 }

@@ -163,7 +163,9 @@ pub fn terrain(n: u32, size: f32, seed: u64) -> Mesh {
     }
 }
 
-/// `count` random triangles of edge length about `scale` inside a cube of side `extent`.
+/// `count` independent random triangles: centres uniform in a cube of side
+/// `extent` at the origin's corner, each corner within `scale / 2` of its centre
+/// on every axis (so triangles are about `scale` across).
 pub fn soup(count: usize, extent: f32, scale: f32, seed: u64) -> Mesh {
     let mut rng = SplitMix64::new(seed);
     let mut positions = Vec::with_capacity(count * 3);
@@ -171,7 +173,8 @@ pub fn soup(count: usize, extent: f32, scale: f32, seed: u64) -> Mesh {
     for i in 0..count {
         let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * extent;
         for _ in 0..3 {
-            positions.push(c + rng.unit_vector() * scale);
+            let d = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * scale - scale * 0.5;
+            positions.push(c + d);
         }
         let b = (i * 3) as u32;
         triangles.push([b, b + 1, b + 2]);
