@@ -206,7 +206,12 @@ impl RayWriter {
 /// The rays `raypick rays --eye EYE --target TARGET --fov FOV --size WxH` prints.
 fn camera(w: u32, h: u32, eye: &str, target: &str, fov: &str, out: &str) -> std::io::Result<()> {
     let size = format!("{w}x{h}");
-    let flags = [("eye", eye), ("target", target), ("fov", fov), ("size", &size)];
+    let flags = [
+        ("eye", eye),
+        ("target", target),
+        ("fov", fov),
+        ("size", &size),
+    ];
     let camera = Spec::from_flags(None, flags)
         .and_then(|spec| Camera::from_spec(&spec, None))
         .map_err(|e| std::io::Error::other(e.to_string()))?;

@@ -185,6 +185,29 @@ pub fn soup(count: usize, extent: f32, scale: f32, seed: u64) -> Mesh {
     }
 }
 
+/// Ray `i` of the reproducible random rays through `bounds`: its origin on the
+/// sphere of 1.5 times the bounds' half diagonal around their centre, aimed at a
+/// uniform point inside the bounds, so most rays meet geometry.
+pub fn random_ray(bounds: &Bounds, seed: u64, i: u64) -> Ray {
+    let c = bounds.center();
+    let r = (bounds.diagonal() * 0.5).max(1e-6);
+    let ext = bounds.max - bounds.min;
+    let mut rng = SplitMix64::new(seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    let o = c + rng.unit_vector() * r * 1.5;
+    let target = bounds.min + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * ext;
+    let d = (target - o).normalize_or(Vec3::Z);
+    Ray::new(o, d + Vec3::ZERO)
+}
+
+/// `n` rays of [`random_ray`], made in parallel.
+pub fn random_rays(bounds: &Bounds, n: usize, seed: u64) -> Vec<Ray> {
+    use rayon::prelude::*;
+    (0..n as u64)
+        .into_par_iter()
+        .map(|i| random_ray(bounds, seed, i))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,27 +230,4 @@ mod tests {
             assert!((b - a).cross(c - a).dot(a + b + c) > 0.0);
         }
     }
-}
-
-/// Ray `i` of the reproducible random rays through `bounds`: its origin on the
-/// sphere of 1.5 times the bounds' half diagonal around their centre, aimed at a
-/// uniform point inside the bounds, so most rays meet geometry.
-pub fn random_ray(bounds: &Bounds, seed: u64, i: u64) -> Ray {
-    let c = bounds.center();
-    let r = (bounds.diagonal() * 0.5).max(1e-6);
-    let ext = bounds.max - bounds.min;
-    let mut rng = SplitMix64::new(seed ^ i.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    let o = c + rng.unit_vector() * r * 1.5;
-    let target = bounds.min + Vec3::new(rng.f32(), rng.f32(), rng.f32()) * ext;
-    let d = (target - o).normalize_or(Vec3::Z);
-    Ray::new(o, d + Vec3::ZERO)
-}
-
-/// `n` rays of [`random_ray`], made in parallel.
-pub fn random_rays(bounds: &Bounds, n: usize, seed: u64) -> Vec<Ray> {
-    use rayon::prelude::*;
-    (0..n as u64)
-        .into_par_iter()
-        .map(|i| random_ray(bounds, seed, i))
-        .collect()
 }

@@ -183,7 +183,7 @@ impl Bvh {
             None => collapse::Members::One(&ids),
             Some((offsets, flat)) => collapse::Members::Groups { offsets, flat },
         };
-        let wide = collapse::collapse(&bvh2, members, &scene.triangles());
+        let wide = collapse::collapse(&bvh2, members, scene.triangles());
         drop(bvh2);
         Bvh {
             nodes: wide.nodes,

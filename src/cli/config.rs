@@ -134,7 +134,7 @@ pub struct Rays {
 pub enum BenchRays {
     File(PathBuf),
     Random { count: usize, seed: u64 },
-    Camera(Spec),
+    Camera(Box<Spec>),
 }
 
 #[derive(Debug)]
@@ -315,7 +315,7 @@ fn bench(a: args::BenchArgs) -> Result<Bench, Error> {
             count,
             seed: a.seed,
         },
-        (None, None) => BenchRays::Camera(camera(&a.camera)?),
+        (None, None) => BenchRays::Camera(Box::new(camera(&a.camera)?)),
     };
     Ok(Bench {
         mesh: a.mesh,

@@ -95,7 +95,8 @@ impl Attribute {
     /// Checks that this stream has a corner triple for each of `triangles`
     /// triangles and that every corner names a value it has.
     fn check(&self, triangles: usize) -> Result<(), String> {
-        if !(1..=4).contains(&self.components) || self.values.len() % self.components != 0 {
+        if !(1..=4).contains(&self.components) || !self.values.len().is_multiple_of(self.components)
+        {
             return Err(format!(
                 "attribute {}: {} values of {} components",
                 self.name,
