@@ -16,12 +16,12 @@ use raypick::rays::{self, RaySource};
 use raypick::scene::Scene;
 use raypick::stream::{self, CHUNK, READ_AHEAD, StreamOptions};
 use raypick::surface::AttributeSet;
+use std::io::IsTerminal;
 use std::time::Instant;
 
 pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
     let started = Instant::now();
     let r = &c.records;
-    let source = rays::open(c.rays.as_deref(), c.input_format, r.defaults)?;
     // The ray count, estimated from the file size (a ray line is 40 to 100
     // bytes), picks the build quality: a handful of rays gets the fastest build.
     let expected_rays = c
@@ -30,7 +30,17 @@ pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
         .and_then(|p| std::fs::metadata(p).ok())
         .filter(|m| m.is_file())
         .map(|m| m.len() / 40 + 1);
-    let mut source = ReadAhead::spawn(source, CHUNK, READ_AHEAD)?;
+    // Opened on the reading thread: detecting the format of a pipe waits for its
+    // first bytes, and a bad mesh must be reported at once.
+    let (path, format, defaults) = (c.rays.clone(), c.input_format, r.defaults);
+    let name = path
+        .as_ref()
+        .map_or("<stdin>".to_string(), |p| p.display().to_string());
+    let open = move || rays::open(path.as_deref(), format, defaults);
+    let mut source = ReadAhead::open_and_spawn(name, CHUNK, READ_AHEAD, open)?;
+    if c.rays.is_none() && !common.quiet && std::io::stdin().is_terminal() {
+        note!("raypick: reading rays from stdin (CSV ox,oy,oz,dx,dy,dz, JSON Lines or JSON; Ctrl-D ends)");
+    }
     let builder = engine(common, &r.tracing).expected_rays(expected_rays);
     let (scene, load_s) = load_scene(&builder, &c.mesh, common)?;
     let engine = builder.loaded_in(load_s).build(scene);

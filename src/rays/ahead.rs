@@ -36,13 +36,39 @@ pub struct ReadAhead {
 impl ReadAhead {
     /// Starts reading `source` in chunks of `max` rays, at most `ahead` chunks
     /// ahead of [`RaySource::next_chunk`] (whose `max` is then this one).
-    pub fn spawn(mut source: Box<dyn RaySource>, max: usize, ahead: usize) -> Result<Self, Error> {
+    pub fn spawn(source: Box<dyn RaySource>, max: usize, ahead: usize) -> Result<Self, Error> {
         let name = source.name().to_string();
+        Self::open_and_spawn(name, max, ahead, move || Ok(source))
+    }
+
+    /// [`ReadAhead::spawn`] of the source `open` returns, opened on the reading
+    /// thread: opening may block (format detection waits for the first bytes of a
+    /// pipe), and the caller goes on meanwhile. An error from `open` is the first
+    /// thing [`RaySource::next_chunk`] returns. `name` is the source's name for
+    /// messages until it is open.
+    pub fn open_and_spawn(
+        name: String,
+        max: usize,
+        ahead: usize,
+        open: impl FnOnce() -> Result<Box<dyn RaySource>, Error> + Send + 'static,
+    ) -> Result<Self, Error> {
         let (tx, chunks) = sync_channel::<Message>(ahead);
         let (spare, spares) = sync_channel::<Vec<InputRay>>(ahead + 2);
         std::thread::Builder::new()
             .name("raypick-read".into())
             .spawn(move || {
+                let mut source = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(open))
+                {
+                    Ok(Ok(source)) => source,
+                    Ok(Err(e)) => {
+                        let _ = tx.send(Ok(Err(e)));
+                        return;
+                    }
+                    Err(payload) => {
+                        let _ = tx.send(Err(payload));
+                        return;
+                    }
+                };
                 loop {
                     let mut v = match spares.try_recv() {
                         Ok(v) => v,
