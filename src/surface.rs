@@ -20,6 +20,8 @@ pub struct SurfaceHit {
     pub v: f32,
     pub position: Vec3,
     pub triangle: u32,
+    /// The file the triangle came from, when several were merged (from 0).
+    pub file: u32,
     pub face: u32,
     pub mesh: u32,
     pub primitive: u32,
@@ -133,6 +135,7 @@ pub fn evaluate(scene: &Scene, hit: &Hit, direction: Vec3, attrs: &AttributeSet)
         v: hit.v,
         position,
         triangle: tri,
+        file: scene.file_of(src.part),
         face: src.face,
         mesh: part.mesh,
         primitive: part.primitive,

@@ -43,16 +43,6 @@ choice!(
 );
 
 choice!(
-    /// The questions `bench` times.
-    BenchQuery => query::Query {
-        /// The nearest hit.
-        Closest,
-        /// Some hit (an occlusion test).
-        Any,
-    }
-);
-
-choice!(
     /// Hit-record formats.
     OutputFormat => output::OutputFormat { Jsonl, Json, Csv }
 );
@@ -137,13 +127,75 @@ choice!(
     Pass => output::png::Pass { Depth, Normal, Uv, Triangle, Mesh, Instance, Facing }
 );
 
+/// What `MESH` means, in every command's help.
+const MESH_HELP: &str = "Mesh files: OBJ, glTF (.gltf or .glb), PLY or STL, detected from their \
+content. Several files make one scene: mesh and instance numbers continue from file to file, \
+and hit records gain a `file` field (the file's position, from 0).";
+
+/// The fields of a hit record, for `--fields`.
+const FIELDS_HELP: &str = "Fields to print, comma-separated, in this order. Hit records: ray, \
+id, pixel, file, hit, hit_index (--query all), t, position, u, v, triangle, face, mesh, \
+mesh_name, primitive, node, node_name, instance, material, front_facing, geometric_normal, \
+and the interpolated attributes (normal, texcoord_0, color_0, tangent, custom names). \
+--query count: ray, id, pixel, count. Default: all of them.";
+
+const CAST_EXAMPLES: &str = "\
+Rays are read from --rays FILE or stdin: CSV with a header naming ox,oy,oz,dx,dy,dz \
+(optional tmin,tmax,id; commas or whitespace between columns), 6 or 8 columns without a \
+header, JSON Lines {\"origin\":[x,y,z],\"direction\":[x,y,z]} or a JSON array of those.
+
+Examples:
+  echo '0,0,5,0,0,-1' | raypick cast fixtures/obj/spot/spot.obj
+  raypick cast model.glb --rays rays.csv --format csv --fields ray,t,triangle
+  raypick cast part.obj --rays rays.csv --query count        # odd count: origin inside
+  raypick rays model.glb --size 64x64 | raypick cast model.glb --misses drop";
+
+const RENDER_EXAMPLES: &str = "\
+Without camera options the view is framed automatically.
+
+Examples:
+  raypick render fixtures/obj/spot/spot.obj -o spot.exr --preview spot.png
+  raypick render model.glb --gltf-camera 0 -o passes.exr --channels Z,N,uv --half
+  raypick render model.glb -o passes.exr --layout blender --preview n.png --pass normal";
+
+const PICK_EXAMPLES: &str = "\
+Examples:
+  raypick pick fixtures/obj/spot/spot.obj --pixel 256,256 --pixel 10,10
+  raypick pick model.glb --gltf-camera 0 --size 640x480 --pixel 320,240 --fields pixel,mesh_name,t
+  printf '0,0\\n100,50\\n' | raypick pick model.glb --format csv";
+
+const RAYS_EXAMPLES: &str = "\
+Examples:
+  raypick rays --eye 0,0,5 --target 0,0,0 --size 4x3
+  raypick rays fixtures/obj/spot/spot.obj --size 64x64 --format jsonl -o rays.jsonl";
+
+const BENCH_EXAMPLES: &str = "\
+The last line on stdout is one JSON object: triangles, rays, threads, query, build_s, \
+trace_s (median), mrays_per_s, hits.
+
+Examples:
+  raypick bench fixtures/obj/spot/spot.obj --random 1000000
+  raypick bench model.glb --rays rays.csv --query any --build high --repeat 5";
+
+const INFO_EXAMPLES: &str = "\
+Examples:
+  raypick info fixtures/obj/spot/spot.obj
+  raypick info model.glb --json | jq .triangles";
+
 #[derive(Parser, Debug)]
 #[command(
     name = "raypick",
     version,
-    about = "Mesh picking and ray casting: OBJ and glTF in, hits out",
-    long_about = None,
-    max_term_width = 100
+    about = "Mesh picking and ray casting: OBJ, glTF, PLY and STL in, hits out",
+    long_about = "Mesh picking and ray casting: OBJ, glTF, PLY and STL in, hits out.\n\n\
+        raypick loads meshes, builds a BVH, reads rays (or makes them from a camera) and \
+        writes what each ray hit: distance, barycentric u/v, ids, facing and interpolated \
+        vertex attributes, as JSON Lines, JSON, CSV, or EXR render passes.",
+    max_term_width = 100,
+    after_help = "Examples:\n  \
+        echo '0,0,5,0,0,-1' | raypick cast fixtures/obj/spot/spot.obj\n  \
+        raypick render fixtures/obj/spot/spot.obj -o spot.exr --preview spot.png\n  \
+        raypick info fixtures/obj/spot/spot.obj"
 )]
 pub struct Cli {
     #[command(subcommand)]
@@ -157,13 +209,13 @@ pub struct Common {
     /// Worker threads (default: all cores). Output does not depend on it.
     #[arg(long, global = true, value_name = "N")]
     pub threads: Option<usize>,
-    /// glTF scene index (default: the file's default scene).
+    /// glTF scene index (default: the file's default scene); glTF files only.
     #[arg(long, global = true, value_name = "N")]
     pub scene: Option<usize>,
     /// No warnings, no progress bar.
     #[arg(short, long, global = true)]
     pub quiet: bool,
-    /// Say more about what is done (timings, warnings in full).
+    /// Say more: the --stats line, the camera as flags.
     #[arg(short, long, global = true)]
     pub verbose: bool,
 }
@@ -171,38 +223,72 @@ pub struct Common {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// What was loaded: counts, bounds, attributes, cameras, skipped primitives, warnings.
+    #[command(after_help = INFO_EXAMPLES)]
     Info(InfoArgs),
     /// Cast rays from a file or stdin and write what each ray hit.
+    #[command(after_help = CAST_EXAMPLES)]
     Cast(CastArgs),
     /// Render a camera view to a multi-channel EXR (and a PNG preview).
+    #[command(after_help = RENDER_EXAMPLES)]
     Render(RenderArgs),
     /// What lies under pixels of a camera view.
+    #[command(after_help = PICK_EXAMPLES)]
     Pick(PickArgs),
     /// Print the rays a camera casts, as `cast` reads them.
+    #[command(after_help = RAYS_EXAMPLES)]
     Rays(RaysArgs),
     /// Build and trace timings, rays held in memory.
+    #[command(after_help = BENCH_EXAMPLES)]
     Bench(BenchArgs),
+    /// Print a shell completion script (bash, zsh, fish, powershell, elvish).
+    #[command(
+        after_help = "Example:\n  raypick completions bash > ~/.local/share/bash-completion/completions/raypick"
+    )]
+    Completions(CompletionsArgs),
+    /// Print the manual page (roff), e.g. `raypick man | man -l -`.
+    Man,
+}
+
+/// The meshes of a command.
+#[derive(Args, Debug, Clone)]
+pub struct Meshes {
+    #[arg(value_name = "MESH", required = true, num_args = 1.., help = MESH_HELP)]
+    pub meshes: Vec<PathBuf>,
 }
 
 #[derive(Args, Debug)]
 pub struct InfoArgs {
-    /// OBJ, glTF or GLB file.
-    pub mesh: PathBuf,
+    #[command(flatten)]
+    pub meshes: Meshes,
     /// One JSON object instead of text.
     #[arg(long)]
     pub json: bool,
 }
 
-/// Query, kernel and hit-record options shared by `cast` and `pick`.
+/// How rays are tested and the tree is built.
+#[derive(Args, Debug, Clone)]
+pub struct TracingArgs {
+    /// Drop hits on this side.
+    #[arg(long, value_enum, default_value_t = Cull::None)]
+    pub cull: Cull,
+    /// Ray-triangle kernel.
+    #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
+    pub kernel: KernelKind,
+    /// BVH build effort.
+    #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]
+    pub build: BuildQuality,
+}
+
+/// Query and hit-record options shared by `cast` and `pick`.
 #[derive(Args, Debug, Clone)]
 pub struct QueryArgs {
-    /// closest: nearest hit; any: some hit; all: every hit sorted by t; count: crossings.
+    /// The question asked of every ray.
     #[arg(long, value_enum, default_value_t = Query::Closest)]
     pub query: Query,
     /// Output format (default: from -o's extension, else jsonl).
     #[arg(long, value_enum)]
     pub format: Option<OutputFormat>,
-    /// Output file, or - for stdout.
+    /// Output file (.jsonl, .ndjson, .json or .csv), or - for stdout.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Start of every ray's interval (a ray's own tmin wins). -inf allows hits behind.
@@ -214,36 +300,29 @@ pub struct QueryArgs {
     /// Treat rays as full lines: tmin = -inf, tmax = +inf.
     #[arg(long)]
     pub line: bool,
-    /// Drop hits on this side.
-    #[arg(long, value_enum, default_value_t = Cull::None)]
-    pub cull: Cull,
-    /// Comma-separated fields to print, in this order.
-    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    #[arg(long, value_delimiter = ',', value_name = "LIST", help = FIELDS_HELP)]
     pub fields: Option<Vec<String>>,
-    /// Attributes to interpolate: a comma list, all, or none.
+    /// Attributes to interpolate: a comma list (normal, texcoord_0, ...), all, or none.
     #[arg(long, default_value = "all", value_name = "LIST|all|none")]
     pub attributes: String,
     /// Keep or drop records of rays that hit nothing.
     #[arg(long, value_enum, default_value_t = Misses::Keep)]
     pub misses: Misses,
-    /// Ray-triangle kernel.
-    #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
-    pub kernel: KernelKind,
-    /// BVH build effort (auto: by the amount of work).
-    #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]
-    pub build: BuildQuality,
     /// Print timings and counts as one JSON line on stderr at the end.
     #[arg(long)]
     pub stats: bool,
+    #[command(flatten)]
+    pub tracing: TracingArgs,
 }
 
 #[derive(Args, Debug)]
 pub struct CastArgs {
-    pub mesh: PathBuf,
-    /// Ray file (CSV, JSONL or JSON), or - for stdin (the default).
+    #[command(flatten)]
+    pub meshes: Meshes,
+    /// Ray file (CSV, JSON Lines or JSON), or - for stdin (the default).
     #[arg(long, value_name = "FILE|-")]
     pub rays: Option<PathBuf>,
-    /// Ray input format (default: from the extension, else sniffed).
+    /// Ray input format (default: from the extension, else from the first byte).
     #[arg(long, value_enum)]
     pub input_format: Option<RayFormat>,
     #[command(flatten)]
@@ -253,7 +332,7 @@ pub struct CastArgs {
     pub on_error: OnError,
 }
 
-/// Camera options (docs/rays.md, "Cameras").
+/// Camera options (default: an auto-framed perspective view of the scene).
 #[derive(Args, Debug, Clone, Default)]
 pub struct CameraArgs {
     /// Camera position (look-at; default: auto-framed 3/4 view of the scene).
@@ -302,7 +381,8 @@ pub struct CameraArgs {
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    pub mesh: PathBuf,
+    #[command(flatten)]
+    pub meshes: Meshes,
     #[command(flatten)]
     pub camera: CameraArgs,
     /// Output EXR file.
@@ -327,20 +407,18 @@ pub struct RenderArgs {
     /// Pass for the preview.
     #[arg(long, value_enum, default_value_t = Pass::Depth, requires = "preview")]
     pub pass: Pass,
-    #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
-    pub kernel: KernelKind,
-    #[arg(long, value_enum, default_value_t = Cull::None)]
-    pub cull: Cull,
-    #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]
-    pub build: BuildQuality,
+    #[command(flatten)]
+    pub tracing: TracingArgs,
 }
 
 #[derive(Args, Debug)]
 pub struct PickArgs {
-    pub mesh: PathBuf,
+    #[command(flatten)]
+    pub meshes: Meshes,
     #[command(flatten)]
     pub camera: CameraArgs,
-    /// Pixel column,row (repeatable). Without it, pixels are read from stdin, one X,Y per line.
+    /// Pixel column,row from the top-left (repeatable). Without it, pixels are read
+    /// from stdin, one X,Y per line.
     #[arg(long, value_name = "X,Y", allow_hyphen_values = true)]
     pub pixel: Vec<String>,
     #[command(flatten)]
@@ -349,8 +427,10 @@ pub struct PickArgs {
 
 #[derive(Args, Debug)]
 pub struct RaysArgs {
-    /// A glTF file, for --gltf-camera and for auto-framing (optional).
-    pub mesh: Option<PathBuf>,
+    /// Mesh files to frame the view on and to take --gltf-camera from (optional
+    /// when the camera is given in full: --eye and --target, or a pose).
+    #[arg(value_name = "MESH")]
+    pub meshes: Vec<PathBuf>,
     #[command(flatten)]
     pub camera: CameraArgs,
     #[arg(long, value_enum, default_value_t = RayFormat::Csv)]
@@ -362,7 +442,8 @@ pub struct RaysArgs {
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    pub mesh: PathBuf,
+    #[command(flatten)]
+    pub meshes: Meshes,
     /// Rays from a file (held in memory).
     #[arg(long, value_name = "FILE")]
     pub rays: Option<PathBuf>,
@@ -374,16 +455,19 @@ pub struct BenchArgs {
     pub seed: u64,
     #[command(flatten)]
     pub camera: CameraArgs,
-    #[arg(long, value_enum, default_value_t = BenchQuery::Closest)]
-    pub query: BenchQuery,
+    /// The question asked of every ray.
+    #[arg(long, value_enum, default_value_t = Query::Closest)]
+    pub query: Query,
     /// Trace this many times; the median is reported.
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,
-    /// Drop hits on this side.
-    #[arg(long, value_enum, default_value_t = Cull::None)]
-    pub cull: Cull,
-    #[arg(long, value_enum, default_value_t = KernelKind::Watertight)]
-    pub kernel: KernelKind,
-    #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]
-    pub build: BuildQuality,
+    #[command(flatten)]
+    pub tracing: TracingArgs,
+}
+
+#[derive(Args, Debug)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_enum)]
+    pub shell: clap_complete::Shell,
 }

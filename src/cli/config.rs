@@ -50,11 +50,13 @@ pub enum Command {
     Pick(Pick),
     Rays(Rays),
     Bench(Bench),
+    Completions(clap_complete::Shell),
+    Man,
 }
 
 #[derive(Debug)]
 pub struct Info {
-    pub mesh: PathBuf,
+    pub meshes: Vec<PathBuf>,
     pub json: bool,
 }
 
@@ -90,7 +92,7 @@ pub struct Records {
 
 #[derive(Debug)]
 pub struct Cast {
-    pub mesh: PathBuf,
+    pub meshes: Vec<PathBuf>,
     /// `None`: stdin.
     pub rays: Option<PathBuf>,
     pub input_format: Option<RayFormat>,
@@ -100,7 +102,7 @@ pub struct Cast {
 
 #[derive(Debug)]
 pub struct Render {
-    pub mesh: PathBuf,
+    pub meshes: Vec<PathBuf>,
     pub camera: Spec,
     pub output: PathBuf,
     pub channels: Vec<Channel>,
@@ -114,7 +116,7 @@ pub struct Render {
 
 #[derive(Debug)]
 pub struct Pick {
-    pub mesh: PathBuf,
+    pub meshes: Vec<PathBuf>,
     pub camera: Spec,
     /// The `--pixel` texts; empty: pixels come from stdin.
     pub pixels: Vec<String>,
@@ -123,7 +125,8 @@ pub struct Pick {
 
 #[derive(Debug)]
 pub struct Rays {
-    pub mesh: Option<PathBuf>,
+    /// Possibly none: then the camera must be given in full.
+    pub meshes: Vec<PathBuf>,
     pub camera: Spec,
     pub format: RayFormat,
     pub output: Option<PathBuf>,
@@ -139,7 +142,7 @@ pub enum BenchRays {
 
 #[derive(Debug)]
 pub struct Bench {
-    pub mesh: PathBuf,
+    pub meshes: Vec<PathBuf>,
     pub rays: BenchRays,
     pub query: Query,
     pub repeat: usize,
@@ -152,12 +155,12 @@ impl Config {
         let common = common(&cli.common)?;
         let command = match cli.command {
             RawCommand::Info(a) => Command::Info(Info {
-                mesh: a.mesh,
+                meshes: a.meshes.meshes,
                 json: a.json,
             }),
             RawCommand::Cast(a) => Command::Cast(Cast {
                 records: records(&a.query)?,
-                mesh: a.mesh,
+                meshes: a.meshes.meshes,
                 rays: a.rays.filter(|p| p != Path::new("-")),
                 input_format: a.input_format.map(Into::into),
                 on_error: a.on_error.into(),
@@ -166,16 +169,13 @@ impl Config {
             RawCommand::Pick(a) => Command::Pick(Pick {
                 camera: camera(&a.camera)?,
                 records: records(&a.query)?,
-                mesh: a.mesh,
+                meshes: a.meshes.meshes,
                 pixels: a.pixel,
             }),
-            RawCommand::Rays(a) => Command::Rays(Rays {
-                camera: camera(&a.camera)?,
-                mesh: a.mesh,
-                format: a.format.into(),
-                output: a.output,
-            }),
+            RawCommand::Rays(a) => Command::Rays(rays(a)?),
             RawCommand::Bench(a) => Command::Bench(bench(a)?),
+            RawCommand::Completions(a) => Command::Completions(a.shell),
+            RawCommand::Man => Command::Man,
         };
         Ok(Config { common, command })
     }
@@ -197,11 +197,11 @@ fn common(a: &args::Common) -> Result<Common, Error> {
 
 fn records(q: &args::QueryArgs) -> Result<Records, Error> {
     let output = q.output.clone().filter(|p| p != Path::new("-"));
-    let format = q
-        .format
-        .map(Into::into)
-        .or_else(|| output.as_deref().and_then(OutputFormat::from_path))
-        .unwrap_or_default();
+    let format = match (q.format, output.as_deref()) {
+        (Some(f), _) => f.into(),
+        (None, None) => OutputFormat::default(),
+        (None, Some(path)) => output_format(path)?,
+    };
     let attributes = match q.attributes.trim() {
         "all" => Attributes::All,
         "none" | "" => Attributes::Named(Vec::new()),
@@ -216,11 +216,51 @@ fn records(q: &args::QueryArgs) -> Result<Records, Error> {
         attributes,
         misses: q.misses.into(),
         stats: q.stats,
-        tracing: Tracing {
-            kernel: q.kernel.into(),
-            cull: q.cull.into(),
-            build: q.build.into(),
-        },
+        tracing: tracing(&q.tracing),
+    })
+}
+
+/// The record format `-o PATH` names; an extension that names none is an error
+/// (writing JSON Lines into `hits.parquet` would be a quiet wrong answer).
+fn output_format(path: &Path) -> Result<OutputFormat, Error> {
+    OutputFormat::from_path(path).ok_or_else(|| {
+        let ext = path
+            .extension()
+            .map(|e| format!("a .{} file", e.to_string_lossy()))
+            .unwrap_or_else(|| "a file without an extension".to_string());
+        Error::usage(format!(
+            "-o {}: raypick cannot write {ext}; records go to .jsonl, .ndjson, .json or \
+             .csv files (or give --format jsonl|json|csv)",
+            path.display()
+        ))
+    })
+}
+
+fn tracing(a: &args::TracingArgs) -> Tracing {
+    Tracing {
+        kernel: a.kernel.into(),
+        cull: a.cull.into(),
+        build: a.build.into(),
+    }
+}
+
+fn rays(a: args::RaysArgs) -> Result<Rays, Error> {
+    let camera = camera(&a.camera)?;
+    let posed = camera.camera_to_world.is_some() || camera.world_to_camera.is_some();
+    if a.meshes.is_empty() && !posed && (camera.eye.is_none() || camera.target.is_none()) {
+        let what = if camera.gltf_camera.is_some() {
+            "--gltf-camera needs the glTF file it names"
+        } else {
+            "without a mesh to frame the view, give the camera in full: --eye and --target, \
+             or a pose (--camera-to-world or --world-to-camera)"
+        };
+        return Err(Error::usage(format!("raypick rays: {what}")));
+    }
+    Ok(Rays {
+        camera,
+        meshes: a.meshes,
+        format: a.format.into(),
+        output: a.output,
     })
 }
 
@@ -287,18 +327,14 @@ fn render(a: args::RenderArgs) -> Result<Render, Error> {
     Ok(Render {
         channels: channels::select(a.channels.as_deref()).map_err(Error::usage)?,
         camera: camera(&a.camera)?,
-        mesh: a.mesh,
+        meshes: a.meshes.meshes,
         output: a.output,
         half: a.half,
         compression: a.compression.into(),
         layout: a.layout.into(),
         preview: a.preview,
         pass: a.pass.into(),
-        tracing: Tracing {
-            kernel: a.kernel.into(),
-            cull: a.cull.into(),
-            build: a.build.into(),
-        },
+        tracing: tracing(&a.tracing),
     })
 }
 
@@ -318,14 +354,10 @@ fn bench(a: args::BenchArgs) -> Result<Bench, Error> {
         (None, None) => BenchRays::Camera(Box::new(camera(&a.camera)?)),
     };
     Ok(Bench {
-        mesh: a.mesh,
+        meshes: a.meshes.meshes,
         rays,
         query: a.query.into(),
         repeat: a.repeat,
-        tracing: Tracing {
-            kernel: a.kernel.into(),
-            cull: a.cull.into(),
-            build: a.build.into(),
-        },
+        tracing: tracing(&a.tracing),
     })
 }

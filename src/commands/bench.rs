@@ -1,4 +1,5 @@
-//! `raypick bench`: build and trace timings with rays held in memory.
+//! `raypick bench`: build and trace timings with rays held in memory, for any
+//! query (closest and any through the batch paths, all and count ray by ray).
 //!
 //! Rays come from a file, a camera, or `--random N` (seeded, reproducible: origins
 //! on a sphere around the scene aimed at random points inside its bounds, so most
@@ -8,8 +9,9 @@
 
 use super::{engine, load_scene};
 use crate::cli::config::{Bench, BenchRays, Common};
+use rayon::prelude::*;
 use raypick::output::Destination;
-use raypick::query::Query;
+use raypick::query::{Query, Traced};
 use raypick::rays::camera::Camera;
 use raypick::rays::{InputRay, Ray, RayDefaults};
 use raypick::scene::Scene;
@@ -19,7 +21,7 @@ use std::time::Instant;
 
 pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
     let builder = engine(common, &c.tracing);
-    let (scene, load_s) = load_scene(&builder, &c.mesh, common)?;
+    let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
     let rays = bench_rays(&c.rays, &scene)?;
     let engine = builder
         .expected_rays(Some(rays.len() as u64))
@@ -31,12 +33,24 @@ pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
     let mut out = vec![None; rays.len()];
     for _ in 0..c.repeat {
         let t = Instant::now();
-        if c.query == Query::Any {
-            tracer.any_batch(&rays, &mut out);
-        } else {
-            tracer.closest_batch(&rays, &mut out);
-        }
-        hits = out.iter().filter(|h| h.is_some()).count();
+        hits = match c.query {
+            Query::Closest | Query::Any => {
+                if c.query == Query::Any {
+                    tracer.any_batch(&rays, &mut out);
+                } else {
+                    tracer.closest_batch(&rays, &mut out);
+                }
+                out.iter().filter(|h| h.is_some()).count()
+            }
+            Query::All | Query::Count => rays
+                .par_iter()
+                .filter(|r| match tracer.trace(c.query, r) {
+                    Traced::All(hits) => !hits.is_empty(),
+                    Traced::Count(n) => n > 0,
+                    Traced::One(hit) => hit.is_some(),
+                })
+                .count(),
+        };
         times.push(t.elapsed().as_secs_f64());
         if !common.quiet {
             note!("raypick bench: trace {:.4} s", times[times.len() - 1]);
@@ -48,7 +62,7 @@ pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
         "triangles": engine.scene().triangles().len(),
         "rays": rays.len(),
         "threads": rayon::current_num_threads(),
-        "query": match c.query { Query::Any => "any", _ => "closest" },
+        "query": format!("{:?}", c.query).to_lowercase(),
         "kernel": format!("{:?}", c.tracing.kernel).to_lowercase(),
         "build": format!("{:?}", engine.quality()).to_lowercase(),
         "load_s": engine.times().load,

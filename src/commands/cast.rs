@@ -39,10 +39,12 @@ pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
     let open = move || rays::open(path.as_deref(), format, defaults);
     let mut source = ReadAhead::open_and_spawn(name, CHUNK, READ_AHEAD, open)?;
     if c.rays.is_none() && !common.quiet && std::io::stdin().is_terminal() {
-        note!("raypick: reading rays from stdin (CSV ox,oy,oz,dx,dy,dz, JSON Lines or JSON; Ctrl-D ends)");
+        note!(
+            "raypick: reading rays from stdin (CSV ox,oy,oz,dx,dy,dz, JSON Lines or JSON; Ctrl-D ends)"
+        );
     }
     let builder = engine(common, &r.tracing).expected_rays(expected_rays);
-    let (scene, load_s) = load_scene(&builder, &c.mesh, common)?;
+    let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
     let engine = builder.loaded_in(load_s).build(scene);
     stream_records(&engine, &mut source, r, c.on_error, common, started)
 }

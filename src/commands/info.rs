@@ -15,14 +15,18 @@ use serde_json::{Value, json};
 
 pub fn run(c: &Info, common: &Common) -> Result<(), Error> {
     // Warnings are part of the report, not repeated on stderr.
-    let scene = Engine::builder()
-        .scene_index(common.scene)
-        .load_scene(&c.mesh)?;
+    let quiet = Common {
+        quiet: true,
+        ..common.clone()
+    };
+    let builder = Engine::builder().scene_index(common.scene);
+    let (scene, _) = super::load_scene(&builder, &c.meshes, &quiet)?;
     let report = report(&scene);
+    let names: Vec<String> = c.meshes.iter().map(|m| m.display().to_string()).collect();
     let text = if c.json {
         report.to_string()
     } else {
-        human(&c.mesh.display().to_string(), &report)
+        human(&names.join(" "), &report)
     };
     let mut out = Destination::stdout();
     out.write(text.as_bytes())?;

@@ -3,6 +3,7 @@
 
 mod bench;
 mod cast;
+mod help;
 mod info;
 mod pick;
 mod rays;
@@ -14,7 +15,7 @@ use raypick::engine::{Engine, EngineBuilder, EngineTimes};
 use raypick::scene::Scene;
 use raypick::stream::{Counts, Report, Timings};
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// Runs a checked command line.
@@ -28,6 +29,8 @@ pub fn run(config: Config) -> Result<(), Error> {
         Command::Pick(c) => pick::run(c, common),
         Command::Rays(c) => rays::run(c, common),
         Command::Bench(c) => bench::run(c, common),
+        Command::Completions(shell) => help::completions(*shell),
+        Command::Man => help::man(),
     }
 }
 
@@ -50,20 +53,25 @@ fn engine(common: &Common, tracing: &Tracing) -> EngineBuilder {
         .build_quality(tracing.build)
 }
 
-/// Loads `path` and prints its warnings (unless quiet); returns the scene and
-/// the seconds it took.
+/// Loads `paths` as one scene and prints each file's warnings (unless quiet);
+/// returns the scene and the seconds it took.
 fn load_scene(
     builder: &EngineBuilder,
-    path: &Path,
+    paths: &[PathBuf],
     common: &Common,
 ) -> Result<(Scene, f64), Error> {
     let t = Instant::now();
-    let scene = builder.load_scene(path)?;
-    if !common.quiet {
-        for w in scene.warnings() {
-            note!("raypick: warning: {}: {w}", path.display());
+    let mut scenes = Vec::with_capacity(paths.len());
+    for path in paths {
+        let scene = builder.load_scene(path)?;
+        if !common.quiet {
+            for w in scene.warnings() {
+                note!("raypick: warning: {}: {w}", path.display());
+            }
         }
+        scenes.push((path.display().to_string(), scene));
     }
+    let scene = Scene::merge(scenes).map_err(Error::usage)?;
     Ok((scene, t.elapsed().as_secs_f64()))
 }
 

@@ -22,7 +22,7 @@ pub fn run(c: &Pick, common: &Common) -> Result<(), Error> {
     let started = Instant::now();
     let r = &c.records;
     let builder = engine(common, &r.tracing);
-    let (scene, load_s) = load_scene(&builder, &c.mesh, common)?;
+    let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
     let camera = Camera::from_spec(&c.camera, Some(&scene))?;
     if common.verbose {
         note!("raypick: camera: {}", camera.as_flags());

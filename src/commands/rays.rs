@@ -22,9 +22,9 @@ const CHUNK: u64 = 1 << 16;
 
 pub fn run(c: &Rays, common: &Common) -> Result<(), Error> {
     let builder = Engine::builder().scene_index(common.scene);
-    let scene = match &c.mesh {
-        Some(m) => Some(load_scene(&builder, m, common)?.0),
-        None => None,
+    let scene = match c.meshes.is_empty() {
+        false => Some(load_scene(&builder, &c.meshes, common)?.0),
+        true => None,
     };
     let camera = Camera::from_spec(&c.camera, scene.as_ref())?;
     if common.verbose {

@@ -22,7 +22,7 @@ const MEMORY_LIMIT: u64 = 8 << 30;
 
 pub fn run(c: &Render, common: &Common) -> Result<(), Error> {
     let builder = engine(common, &c.tracing);
-    let (scene, load_s) = load_scene(&builder, &c.mesh, common)?;
+    let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
     let camera = Camera::from_spec(&c.camera, Some(&scene))?;
     if common.verbose {
         note!("raypick: camera: {}", camera.as_flags());

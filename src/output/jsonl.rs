@@ -118,6 +118,7 @@ impl Jsonl<'_> {
             Field::V => push_f32(out, s.v, true),
             Field::Triangle => push_int(out, s.triangle),
             Field::Face => push_int(out, s.face),
+            Field::File => push_int(out, s.file),
             Field::Mesh => push_int(out, s.mesh),
             Field::MeshName => push_opt_str(out, self.scene.mesh_name(s.mesh)),
             Field::Primitive => push_int(out, s.primitive),

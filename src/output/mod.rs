@@ -96,6 +96,7 @@ pub enum Field {
     Ray,
     Id,
     Pixel,
+    File,
     Hit,
     HitIndex,
     T,
@@ -119,10 +120,11 @@ pub enum Field {
 }
 
 impl Field {
-    const NAMED: [(&'static str, Field); 21] = [
+    const NAMED: [(&'static str, Field); 22] = [
         ("ray", Field::Ray),
         ("id", Field::Id),
         ("pixel", Field::Pixel),
+        ("file", Field::File),
         ("hit", Field::Hit),
         ("hit_index", Field::HitIndex),
         ("t", Field::T),
@@ -185,7 +187,7 @@ impl Schema {
     ) -> Result<Schema, String> {
         let fields = match fields {
             Some(names) => parse_fields(names, &attributes, scene)?,
-            None => default_fields(query, &attributes),
+            None => default_fields(query, &attributes, scene.files()),
         };
         let _ = scene;
         Ok(Schema {
@@ -202,12 +204,16 @@ impl Schema {
     }
 }
 
-fn default_fields(query: Query, attrs: &AttributeSet) -> Vec<Field> {
+fn default_fields(query: Query, attrs: &AttributeSet, files: u32) -> Vec<Field> {
     use Field::*;
     if query == Query::Count {
         return vec![Ray, Id, Pixel, Count];
     }
-    let mut f = vec![Ray, Id, Pixel, Hit];
+    let mut f = vec![Ray, Id, Pixel];
+    if files > 1 {
+        f.push(File);
+    }
+    f.push(Hit);
     if query == Query::All {
         f.push(HitIndex);
     }

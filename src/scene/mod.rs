@@ -9,6 +9,7 @@
 //! degenerate and left out of the BVH.
 
 pub mod gltf;
+mod merge;
 pub mod obj;
 
 use glam::Vec3;
@@ -257,6 +258,7 @@ impl SceneBuilder {
             skipped,
             warnings,
             valid,
+            part_files: Vec::new(),
         })
     }
 }
@@ -277,6 +279,8 @@ pub struct Scene {
     warnings: Vec<String>,
     /// Per triangle: true when it can be hit (finite, non-zero area).
     valid: Vec<bool>,
+    /// Per part, the file it came from (empty: every part is from file 0).
+    part_files: Vec<u32>,
 }
 
 /// Axis-aligned bounds of the valid triangles.
