@@ -60,10 +60,10 @@ need_time() {
 }
 need_time
 
-log "building (release)"
-(cd "$ROOT" && cargo build --release --quiet --bin raypick --example generate)
-R=$CARGO_TARGET_DIR/release/raypick
-G=$CARGO_TARGET_DIR/release/examples/generate
+log "building (the tuned profile: fat LTO, one codegen unit)"
+(cd "$ROOT" && cargo build --profile tuned --quiet --bin raypick --example generate)
+R=$CARGO_TARGET_DIR/tuned/raypick
+G=$CARGO_TARGET_DIR/tuned/examples/generate
 
 PY=""
 if [ $EMBREE = 1 ]; then

@@ -16,7 +16,9 @@ use raypick::rays::{self, RaySource};
 use raypick::scene::Scene;
 use raypick::stream::{self, CHUNK, READ_AHEAD, StreamOptions};
 use raypick::surface::AttributeSet;
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Read};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
@@ -31,12 +33,22 @@ pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
         .filter(|m| m.is_file())
         .map(|m| m.len() / 40 + 1);
     // Opened on the reading thread: detecting the format of a pipe waits for its
-    // first bytes, and a bad mesh must be reported at once.
+    // first bytes, and a bad mesh must be reported at once. A file's bytes are
+    // counted as they are read, for the progress line.
     let (path, format, defaults) = (c.rays.clone(), c.input_format, r.defaults);
     let name = path
         .as_ref()
         .map_or("<stdin>".to_string(), |p| p.display().to_string());
-    let open = move || rays::open(path.as_deref(), format, defaults);
+    let read = Arc::new(AtomicU64::new(0));
+    let counter = Arc::clone(&read);
+    let open = move || match &path {
+        Some(p) => {
+            let file = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
+            let reader = Box::new(Counted { inner: file, read: counter });
+            rays::open_reader(p.display().to_string(), reader, Some(p), format, defaults)
+        }
+        None => rays::open(None, format, defaults),
+    };
     let mut source = ReadAhead::open_and_spawn(name, CHUNK, READ_AHEAD, open)?;
     if c.rays.is_none() && !common.quiet && std::io::stdin().is_terminal() {
         note!(
@@ -46,7 +58,27 @@ pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
     let builder = engine(common, &r.tracing).expected_rays(expected_rays);
     let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
     let engine = builder.loaded_in(load_s).build(scene);
-    stream_records(&engine, &mut source, r, c.on_error, common, started)
+    let size = c
+        .rays
+        .as_deref()
+        .and_then(|p| std::fs::metadata(p).ok())
+        .map(|m| m.len());
+    let progress = size.map(|total| (read, total));
+    stream_records(&engine, &mut source, r, c.on_error, common, started, progress)
+}
+
+/// A reader that counts the bytes read through it.
+struct Counted<R> {
+    inner: R,
+    read: Arc<AtomicU64>,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read.fetch_add(n as u64, Ordering::Relaxed);
+        Ok(n)
+    }
 }
 
 /// Streams `source` through `engine` as `records` asks; shared with `pick`.
@@ -57,6 +89,7 @@ pub fn stream_records(
     on_error: raypick::stream::OnError,
     common: &Common,
     started: Instant,
+    input: Option<(Arc<AtomicU64>, u64)>,
 ) -> Result<(), Error> {
     let mut out = Destination::open(records.output.as_deref())?;
     let mut schema = schema(records, engine.scene())?;
@@ -66,7 +99,7 @@ pub fn stream_records(
         on_error,
         format: records.format,
     };
-    let terminal = Terminal::new(common);
+    let terminal = Terminal::new(common, input);
     let outcome = stream::run(
         &engine.tracer(),
         source,

@@ -15,6 +15,8 @@ use raypick::engine::{Engine, EngineBuilder, EngineTimes};
 use raypick::scene::Scene;
 use raypick::stream::{Counts, Report, Timings};
 use std::io::IsTerminal;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -93,17 +95,21 @@ fn print_stats(engine: EngineTimes, stream: Timings, counts: &Counts, started: I
 }
 
 /// The command line's [`Report`]: warnings on stderr (unless quiet), and a
-/// progress line when stderr is a terminal.
+/// progress line when stderr is a terminal that can show one (not `TERM=dumb`),
+/// with a percentage when the input's size is known.
 struct Terminal {
     quiet: bool,
     progress: bool,
+    /// Bytes of the input read so far, and its size.
+    input: Option<(Arc<AtomicU64>, u64)>,
 }
 
 impl Terminal {
-    fn new(common: &Common) -> Terminal {
+    fn new(common: &Common, input: Option<(Arc<AtomicU64>, u64)>) -> Terminal {
         Terminal {
             quiet: common.quiet,
-            progress: !common.quiet && std::io::stderr().is_terminal(),
+            progress: !common.quiet && shows_progress(),
+            input,
         }
     }
 
@@ -115,6 +121,11 @@ impl Terminal {
     }
 }
 
+/// Whether stderr is a terminal that redraws a line (`TERM=dumb` does not).
+fn shows_progress() -> bool {
+    std::io::stderr().is_terminal() && std::env::var_os("TERM").is_none_or(|t| t != "dumb")
+}
+
 impl Report for Terminal {
     fn warning(&self, message: &str) {
         if !self.quiet {
@@ -123,8 +134,16 @@ impl Report for Terminal {
     }
 
     fn progress(&self, counts: &Counts) {
-        if self.progress {
-            note_partial!("\rraypick: {} rays, {} hits", counts.rays, counts.hits);
+        if !self.progress {
+            return;
+        }
+        let (rays, hits) = (counts.rays, counts.hits);
+        match &self.input {
+            Some((read, total)) if *total > 0 => {
+                let pct = (read.load(Ordering::Relaxed).min(*total) * 100) / total;
+                note_partial!("\rraypick: {pct:>3}% {rays} rays, {hits} hits");
+            }
+            _ => note_partial!("\rraypick: {rays} rays, {hits} hits"),
         }
     }
 }

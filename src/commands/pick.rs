@@ -32,7 +32,7 @@ pub fn run(c: &Pick, common: &Common) -> Result<(), Error> {
     let count = pixels.as_ref().map(|p| p.len() as u64);
     let mut source = PixelSource::new(camera, r.defaults, pixels);
     let engine = builder.expected_rays(count).loaded_in(load_s).build(scene);
-    stream_records(&engine, &mut source, r, OnError::Fail, common, started)
+    stream_records(&engine, &mut source, r, OnError::Fail, common, started, None)
 }
 
 /// `--pixel` values, checked against the image; None when there are none (stdin).

@@ -15,7 +15,7 @@ use raypick::output::exr::{self, PassImage};
 use raypick::output::png::{Pass, Preview};
 use raypick::rays::camera::Camera;
 use raypick::render::{Wants, render_bands};
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 
 /// Largest amount of channel data a render holds in memory.
 const MEMORY_LIMIT: u64 = 8 << 30;
@@ -48,7 +48,7 @@ pub fn run(c: &Render, common: &Common) -> Result<(), Error> {
         .preview
         .as_ref()
         .map(|_| Preview::new(c.pass, camera.width, camera.height));
-    let progress = Progress::new(!common.quiet && std::io::stderr().is_terminal());
+    let progress = Progress::new(!common.quiet && super::shows_progress());
     let tracer = engine.tracer();
     let show = |done, total| progress.update(done, total);
     render_bands(&tracer, &camera, &wants, show, |samples| {

@@ -158,6 +158,18 @@ pub fn open(
             (p.display().to_string(), Box::new(f))
         }
     };
+    open_reader(name, reader, path, format, defaults)
+}
+
+/// [`open`] of an already open reader named `name` (`path`, when it is a file,
+/// for the format its extension names).
+pub fn open_reader(
+    name: String,
+    reader: Box<dyn Read + Send>,
+    path: Option<&Path>,
+    format: Option<RayFormat>,
+    defaults: RayDefaults,
+) -> Result<Box<dyn RaySource>, Error> {
     let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), &name);
     reader.skip_bom()?;
     let by_ext = path.and_then(
