@@ -120,6 +120,9 @@ impl RaySource for ReadAhead {
 mod tests {
     use super::*;
     use crate::rays::{RayDefaults, make_ray};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{Arc, mpsc};
+    use std::time::Duration;
 
     /// Hands out `n` rays, `per` at a time, then fails if `fail` is set.
     struct Counting {
@@ -205,17 +208,63 @@ mod tests {
         assert!(end.unwrap_err().to_string().contains("stop"));
     }
 
+    /// Wraps a source, counting its `next_chunk` calls and saying on a channel when
+    /// it is dropped. The reader thread owns its source, so the drop happens when,
+    /// and only when, that thread's loop has ended.
+    struct Watched<S> {
+        inner: S,
+        calls: Arc<AtomicUsize>,
+        dropped: Option<mpsc::Sender<()>>,
+    }
+
+    impl<S: RaySource> RaySource for Watched<S> {
+        fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+            self.calls.fetch_add(1, Ordering::SeqCst);
+            self.inner.next_chunk(max, out)
+        }
+
+        fn name(&self) -> &str {
+            self.inner.name()
+        }
+    }
+
+    impl<S> Drop for Watched<S> {
+        fn drop(&mut self) {
+            if let Some(tx) = self.dropped.take() {
+                let _ = tx.send(());
+            }
+        }
+    }
+
     #[test]
     fn dropping_the_reader_early_stops_its_thread() {
-        let src = Counting {
-            next: 0,
-            n: u64::MAX,
-            per: 4,
-            fail: false,
+        let ahead = 1;
+        let calls = Arc::new(AtomicUsize::new(0));
+        let (dropped, stopped) = mpsc::channel();
+        let src = Watched {
+            inner: Counting {
+                next: 0,
+                n: u64::MAX,
+                per: 4,
+                fail: false,
+            },
+            calls: Arc::clone(&calls),
+            dropped: Some(dropped),
         };
-        let mut r = ReadAhead::spawn(Box::new(src), 4, 1).unwrap();
+        let mut r = ReadAhead::spawn(Box::new(src), 4, ahead).unwrap();
         let mut chunk = Vec::new();
         assert!(r.next_chunk(4, &mut chunk).unwrap());
         drop(r);
+        // An endless source: only the failed send to the dropped ReadAhead ends the
+        // reader, and with it the source.
+        stopped
+            .recv_timeout(Duration::from_secs(10))
+            .expect("the reader thread still runs 10 s after its ReadAhead was dropped");
+        // One chunk taken by the caller, at most `ahead` waiting, one being read.
+        let n = calls.load(Ordering::SeqCst);
+        assert!(
+            n <= ahead + 2,
+            "the reader read {n} chunks, more than it may be ahead"
+        );
     }
 }
