@@ -2,10 +2,8 @@
 //! mean the same as flags, OpenCV and OpenGL poses render identical images, and
 //! `rays` prints what `cast` reads, streamed, quiet on a closed pipe.
 
-#[path = "support/render.rs"]
-mod support;
-
-use support::*;
+use crate::support::images::Exr;
+use crate::support::{Scratch, fails, jsonl, ok, raypick, raypick_process, s};
 
 /// Runs `raypick rays` with `args` and expects exit 2 with `field` first in the message.
 fn bad(args: &[&str], field: &str) {
@@ -68,7 +66,7 @@ fn bad_camera_specs_name_the_field() {
 
 #[test]
 fn unknown_gltf_camera_in_a_file_without_cameras() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let err = fails(&["rays", s(&fx.scene()), "--gltf-camera", "main"]);
     assert!(
         err.contains("--gltf-camera: no camera \"main\" (the scene has no cameras)"),
@@ -78,7 +76,7 @@ fn unknown_gltf_camera_in_a_file_without_cameras() {
 
 #[test]
 fn camera_file_equals_the_flags() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let json = fx.file(
         "cam.json",
         r#"{"eye":[1,2,3],"target":[0,0.5,0],"up":[0,1,0],"fov":40,"size":[7,5],"pixel_center":1}"#,
@@ -113,7 +111,7 @@ fn camera_file_equals_the_flags() {
 
 #[test]
 fn camera_file_errors_name_the_file_and_field() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let typo = fx.file("typo.json", r#"{"eye":[1,2,3],"fvo":40}"#);
     let err = fails(&["rays", "--camera", s(&typo)]);
     assert!(err.contains("typo.json: unknown field \"fvo\""), "{err}");
@@ -132,7 +130,7 @@ const GL_POSE: &str = "0.8,0,0.6,3,  0,1,0,0.5,  -0.6,0,0.8,4,  0,0,0,1";
 
 #[test]
 fn opencv_and_opengl_poses_render_identical_images() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     let (a, b) = (fx.path("cv.exr"), fx.path("gl.exr"));
     let common = ["--intrinsics", "40,40,24,16", "--size", "48x32", "-q"];
@@ -214,7 +212,7 @@ fn rays_csv_has_one_line_per_pixel_row_major() {
 
 #[test]
 fn rays_jsonl_and_json_read_back_in_cast() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     let cam = ["--eye", "0,0,5", "--target", "0,0,0", "--size", "6x4"];
     let mut ts = Vec::new();
@@ -239,13 +237,13 @@ fn rays_jsonl_and_json_read_back_in_cast() {
 
 #[test]
 fn rays_to_a_file_and_a_closed_pipe() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let file = fx.path("rays.csv");
     ok(&["rays", "--size", "5x5", "-o", s(&file)]);
     assert_eq!(std::fs::read_to_string(&file).unwrap().lines().count(), 26);
     // A 16k x 16k camera streams: reading one line and closing the pipe ends it
     // quietly, without first making 2^28 rays.
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("raypick"))
+    let mut child = raypick_process()
         .args(["rays", "--size", "16384x16384"])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())

@@ -1,65 +1,27 @@
-//! glTF loading, end to end: triangle counts of the fixture samples, identical hits
-//! across container variants, scene-graph placement checked against an independent
-//! reading of the file, instancing, mirroring, strip/fan order, quantization,
-//! morph targets, cameras, and the 50 invalid files (exit 2 with a message, or a
-//! load with warnings; never a panic).
+//! glTF loading: triangle counts of the fixture samples, scene-graph placement and
+//! hits checked against an independent reading of the file, skinning at the rest
+//! pose, identical hits across container variants (.gltf, .glb, embedded),
+//! quantization, instancing, mirroring, strip and fan order, morph targets,
+//! attributes, scene selection, cameras and name tables; and, opt-in, every sample
+//! of the shared assets folder.
 //!
-//! Fixtures are copies of samples from ../shared/assets (see fixtures/gltf/README.md
-//! for sources and licences), so this suite runs without ../shared.
+//! Fixtures are copies of samples from the shared assets (see fixtures/gltf/README.md
+//! for sources and licences), so everything but the opt-in sweep runs without them.
 
 use glam::{DMat4, DQuat, DVec3, Vec3};
 use raypick::bvh::{BuildQuality, Bvh, Hit};
-use raypick::rays::Ray;
+use raypick::ray::Ray;
 use raypick::scene::{LoadOptions, Projection, Scene};
 use raypick::surface::{AttributeSet, evaluate};
 use raypick::trace::Tracer;
 use std::path::{Path, PathBuf};
 
-fn fixture(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures")
-        .join(rel)
-}
+use crate::support::fixture;
+use crate::support::oracle::moller_trumbore_f64;
+use crate::support::rays::probe_rays;
 
 fn load(rel: &str) -> Scene {
     Scene::load(&fixture(rel), &LoadOptions::default()).unwrap_or_else(|e| panic!("{rel}: {e}"))
-}
-
-fn ray(origin: Vec3, direction: Vec3) -> Ray {
-    Ray {
-        origin,
-        direction: direction.normalize(),
-        tmin: 0.0,
-        tmax: f32::INFINITY,
-    }
-}
-
-/// A fan of rays through the scene's bounds from six directions.
-fn probe_rays(scene: &Scene, n: usize) -> Vec<Ray> {
-    let b = scene.bounds().expect("scene has bounds");
-    let c = b.center();
-    let r = b.diagonal().max(1e-3);
-    let mut out = Vec::new();
-    let dirs = [
-        Vec3::X,
-        Vec3::NEG_X,
-        Vec3::Y,
-        Vec3::NEG_Y,
-        Vec3::Z,
-        Vec3::NEG_Z,
-    ];
-    for d in dirs {
-        let (u, v) = d.any_orthonormal_pair();
-        for i in 0..n {
-            for j in 0..n {
-                let s = (i as f32 + 0.5) / n as f32 - 0.5;
-                let t = (j as f32 + 0.5) / n as f32 - 0.5;
-                let o = c - d * r * 2.0 + u * s * r + v * t * r;
-                out.push(ray(o, d + u * 0.013 + v * 0.007));
-            }
-        }
-    }
-    out
 }
 
 fn trace_all(scene: &Scene, rays: &[Ray]) -> Vec<Option<Hit>> {
@@ -390,22 +352,15 @@ fn world_triangles_match_an_independent_reading_of_the_file() {
     }
 }
 
-/// Möller–Trumbore in f64, for the reference: (t, triangle index).
-fn brute_force(tris: &[[DVec3; 3]], o: DVec3, d: DVec3) -> Option<(f64, usize)> {
+/// The nearest hit in front of `o` among `tris` (the reference, in f64):
+/// (t, triangle index).
+fn nearest_f64(tris: &[[DVec3; 3]], o: DVec3, d: DVec3) -> Option<(f64, usize)> {
     let mut best: Option<(f64, usize)> = None;
-    for (i, [a, b, c]) in tris.iter().enumerate() {
-        let (e1, e2) = (*b - *a, *c - *a);
-        let p = d.cross(e2);
-        let det = e1.dot(p);
-        if det.abs() < 1e-300 {
-            continue;
-        }
-        let s = o - *a;
-        let u = s.dot(p) / det;
-        let q = s.cross(e1);
-        let v = d.dot(q) / det;
-        let t = e2.dot(q) / det;
-        if u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > 0.0 && best.is_none_or(|(bt, _)| t < bt) {
+    for (i, tri) in tris.iter().enumerate() {
+        if let Some((t, _, _)) = moller_trumbore_f64(tri, o, d)
+            && t > 0.0
+            && best.is_none_or(|(bt, _)| t < bt)
+        {
             best = Some((t, i));
         }
     }
@@ -434,7 +389,7 @@ fn hits_land_where_the_node_transforms_put_the_mesh() {
                 let o = inv.transform_point3(r.origin.as_dvec3());
                 let d = inv.transform_vector3(r.direction.as_dvec3());
                 let m = raw.json["nodes"][n]["mesh"].as_u64().unwrap() as usize;
-                if let Some((t, _)) = brute_force(&raw.mesh_triangles(m), o, d) {
+                if let Some((t, _)) = nearest_f64(&raw.mesh_triangles(m), o, d) {
                     let p = world.transform_point3(o + d * t);
                     let dist = (p - r.origin.as_dvec3()).length();
                     if best.is_none_or(|(bp, _)| dist < (bp - r.origin.as_dvec3()).length()) {
@@ -820,4 +775,91 @@ fn names_tables_and_provenance() {
     let d = load("gltf/Duck/glTF/Duck.gltf");
     assert_eq!(d.mesh_name(0), Some("LOD3spShape"));
     assert_eq!(d.tables().vertices, 2399);
+}
+
+// ---------------------------------------------------------------------------
+// The shared assets folder (opt-in)
+// ---------------------------------------------------------------------------
+
+/// The variable naming the shared assets folder (the one with MANIFEST.md, gltf/,
+/// obj/ and invalid/), which is not part of the repository.
+const SHARED_ASSETS: &str = "RAYPICK_SHARED_ASSETS";
+
+/// `$RAYPICK_SHARED_ASSETS/gltf`; panics when the variable is unset or empty, or
+/// when the folder is not there: a sweep that was asked for must not pass by
+/// finding nothing.
+fn shared_gltf_folder() -> PathBuf {
+    let root = std::env::var_os(SHARED_ASSETS)
+        .filter(|v| !v.is_empty())
+        .unwrap_or_else(|| {
+            panic!("{SHARED_ASSETS} is not set: set it to the shared assets folder (with MANIFEST.md and gltf/) to run this test")
+        });
+    let root = PathBuf::from(root);
+    assert!(
+        root.is_dir(),
+        "{SHARED_ASSETS}={}: no such folder",
+        root.display()
+    );
+    let gltf = root.join("gltf");
+    assert!(
+        gltf.is_dir(),
+        "{SHARED_ASSETS}={}: the folder has no gltf/ in it",
+        root.display()
+    );
+    gltf
+}
+
+/// Every .gltf and .glb under `dir`, sorted.
+fn gltf_files_under(dir: PathBuf) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "gltf" || x == "glb") {
+                files.push(p);
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+/// Every sample under `$RAYPICK_SHARED_ASSETS/gltf` loads without panicking, with a
+/// sensible triangle count (none only where the file has no triangles) and no
+/// degenerate triangle.
+#[test]
+#[ignore = "set RAYPICK_SHARED_ASSETS to the assets folder to run"]
+fn every_shared_sample_loads() {
+    let files = gltf_files_under(shared_gltf_folder());
+    // Files whose primitives are all points or lines, or that have no meshes.
+    let empty_ok = |p: &Path| {
+        let n = p.to_string_lossy();
+        [
+            "_00.",
+            "_01.",
+            "_02.",
+            "_03.",
+            "_07.",
+            "_08.",
+            "_09.",
+            "_10.",
+            "Empty.gltf",
+            "OnlyAccessors.gltf",
+        ]
+        .iter()
+        .any(|k| n.contains(k))
+    };
+    assert!(files.len() > 50, "{}", files.len());
+    for f in &files {
+        let s = std::panic::catch_unwind(|| Scene::load(f, &LoadOptions::default()))
+            .unwrap_or_else(|_| panic!("{}: panicked", f.display()))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let n = s.triangles().len();
+        assert!(n < 10_000_000, "{}: {n}", f.display());
+        assert!(n > 0 || empty_ok(f), "{}: no triangles", f.display());
+        assert_eq!(s.skipped().degenerate, 0, "{}", f.display());
+    }
 }

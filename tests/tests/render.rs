@@ -2,11 +2,10 @@
 //! sizes, miss values, layouts, selection, compression), hand-checked pixels, PNG
 //! previews, determinism, and `rays | cast` against `render` bit for bit.
 
-#[path = "support/render.rs"]
-mod support;
-
+use crate::support::images::{Exr, png_size, read_png};
+use crate::support::scenes::box_only;
+use crate::support::{Scratch, fails, fixture, jsonl, ok, raypick, s};
 use exr::prelude::FlatSamples;
-use support::*;
 
 const ALL: [&str; 20] = [
     "A", "N.X", "N.Y", "N.Z", "Ng.X", "Ng.Y", "Ng.Z", "P.X", "P.Y", "P.Z", "Z", "bary.U", "bary.V",
@@ -26,7 +25,7 @@ const FRONT: [&str; 8] = [
     "33x33",
 ];
 
-fn render(fx: &Fixture, name: &str, extra: &[&str]) -> Exr {
+fn render(fx: &Scratch, name: &str, extra: &[&str]) -> Exr {
     let mesh = fx.scene();
     let out = fx.path(name);
     let mut args = vec!["render", s(&mesh), "-o", s(&out), "-q"];
@@ -37,7 +36,7 @@ fn render(fx: &Fixture, name: &str, extra: &[&str]) -> Exr {
 
 #[test]
 fn channels_names_types_and_size() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let e = render(&fx, "a.exr", &FRONT);
     assert_eq!((e.width, e.height, e.layers), (33, 33, 1));
     let camera = &e.attributes.other[&exr::prelude::Text::from("raypickCamera")];
@@ -58,7 +57,7 @@ fn channels_names_types_and_size() {
 
 #[test]
 fn the_centre_pixel_is_hand_computed() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let e = render(&fx, "a.exr", &FRONT);
     let (x, y) = (16, 16);
     assert_eq!(e.f("range", x, y), 9.0);
@@ -88,8 +87,8 @@ fn the_centre_pixel_is_hand_computed() {
 
 #[test]
 fn misses_have_the_documented_values() {
-    let fx = Fixture::new();
-    let mesh = fx.file("box.obj", &box_only());
+    let fx = Scratch::new();
+    let mesh = fx.file("box.obj", box_only());
     let out = fx.path("m.exr");
     ok(&[
         "render",
@@ -125,7 +124,7 @@ fn misses_have_the_documented_values() {
 
 #[test]
 fn half_floats_keep_ids_uint() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let e = render(&fx, "h.exr", &[&FRONT[..], &["--half"]].concat());
     for (name, data) in &e.channels {
         let is_id = ["triangle", "mesh", "instance"].contains(&name.as_str());
@@ -139,7 +138,7 @@ fn half_floats_keep_ids_uint() {
 
 #[test]
 fn blender_layout_names() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let e = render(
         &fx,
         "b.exr",
@@ -179,7 +178,7 @@ fn blender_layout_names() {
 
 #[test]
 fn channels_select_by_name_and_group() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let e = render(
         &fx,
         "c.exr",
@@ -205,7 +204,7 @@ fn channels_select_by_name_and_group() {
 
 #[test]
 fn every_compression_reads_back() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let base = render(
         &fx,
         "base.exr",
@@ -241,7 +240,7 @@ fn every_compression_reads_back() {
 
 #[test]
 fn bad_layout_and_pass_are_usage_errors() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let out = fx.path("x.exr");
     assert!(
         fails(&["render", s(&fx.scene()), "-o", s(&out), "--layout", "nuke"]).contains("--layout:")
@@ -263,7 +262,7 @@ fn bad_layout_and_pass_are_usage_errors() {
 
 #[test]
 fn output_does_not_depend_on_threads() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     let mut files = Vec::new();
     for t in ["1", "2"] {
@@ -286,7 +285,7 @@ fn output_does_not_depend_on_threads() {
 
 #[test]
 fn z_is_range_times_the_cosine_to_the_axis() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let cam = [
         "--eye", "3,2,6", "--target", "0,0,0", "--fov", "50", "--size", "40x30",
     ];
@@ -319,7 +318,7 @@ fn z_is_range_times_the_cosine_to_the_axis() {
 
 /// Checks that `rays ARGS | cast` gives `render ARGS`'s range and triangle for
 /// every pixel of a 64x48 image, bit for bit; returns the number of hits.
-fn rays_equal_render(fx: &Fixture, cam: &[&str], format: &str) -> usize {
+fn rays_equal_render(fx: &Scratch, cam: &[&str], format: &str) -> usize {
     let mesh = fx.scene();
     let cam = [cam, &["--size", "64x48"]].concat();
     let e = render(fx, "r.exr", &cam);
@@ -352,7 +351,7 @@ fn rays_equal_render(fx: &Fixture, cam: &[&str], format: &str) -> usize {
 
 #[test]
 fn rays_piped_to_cast_equal_render_bit_for_bit() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let look = [
         "--eye",
         "2.5,1.7,4.1",
@@ -390,8 +389,8 @@ fn rays_do_not_depend_on_threads() {
 
 #[test]
 fn cull_and_kernel_are_honoured() {
-    let fx = Fixture::new();
-    let mesh = fx.file("box.obj", &box_only());
+    let fx = Scratch::new();
+    let mesh = fx.file("box.obj", box_only());
     let inside = ["--eye", "0,0,0", "--target", "0,0,-1", "--size", "5x5"];
     let out = fx.path("in.exr");
     ok(&[&["render", s(&mesh), "-o", s(&out), "-q"][..], &inside].concat());
@@ -416,7 +415,7 @@ fn cull_and_kernel_are_honoured() {
 
 #[test]
 fn auto_framed_render_just_works() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     let out = fx.path("auto.exr");
     let png = fx.path("auto.png");
@@ -431,24 +430,12 @@ fn auto_framed_render_just_works() {
         covered > 512 * 512 / 5 && covered < 512 * 512 * 9 / 10,
         "{covered}"
     );
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
-    let reader = decoder.read_info().unwrap();
-    assert_eq!((reader.info().width, reader.info().height), (512, 512));
-}
-
-fn read_png(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
-    let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
-    let info = reader.next_frame(&mut buf).unwrap();
-    assert_eq!(info.color_type, png::ColorType::Rgb);
-    buf.truncate(info.buffer_size());
-    (info.width, info.height, buf)
+    assert_eq!(png_size(&png), (512, 512));
 }
 
 #[test]
 fn previews_of_every_pass() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     for pass in [
         "depth", "normal", "uv", "triangle", "mesh", "instance", "facing",
@@ -488,7 +475,7 @@ fn previews_of_every_pass() {
 
 #[test]
 fn exr_to_stdout() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let bytes = ok(&[
         &["render", s(&fx.scene()), "-o", "-", "-q", "--channels", "Z"][..],
         &FRONT[..],
@@ -501,26 +488,11 @@ fn exr_to_stdout() {
 
 /// The glTF sample "Cameras" (fixtures/gltf/Cameras): a unit square tilted 45°
 /// about x, seen by a perspective (yfov 0.7, aspectRatio 1) and an orthographic
-/// (xmag = ymag = 1) camera at (0.5, 0.5, 3). Runs where the fixture and the glTF
-/// loader are present.
+/// (xmag = ymag = 1) camera at (0.5, 0.5, 3).
 #[test]
 fn gltf_cameras_sample_from_the_command_line() {
-    let sample = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/gltf/Cameras/glTF/Cameras.gltf");
-    let loads = raypick()
-        .args(["info", s(&sample)])
-        .output()
-        .unwrap()
-        .status
-        .success();
-    if !sample.exists() || !loads {
-        eprintln!(
-            "skipped: {} missing or glTF loading unavailable",
-            sample.display()
-        );
-        return;
-    }
-    let fx = Fixture::new();
+    let sample = fixture("gltf/Cameras/glTF/Cameras.gltf");
+    let fx = Scratch::new();
     let out = fx.path("c.exr");
     for camera in ["0", "1"] {
         ok(&[
@@ -567,7 +539,7 @@ fn gltf_cameras_sample_from_the_command_line() {
 
 #[test]
 fn uv_is_zero_and_n_is_ng_without_texcoords_and_normals() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let plain: String = box_only()
         .lines()
         .filter(|l| !l.starts_with("vt") && !l.starts_with("vn"))
@@ -598,13 +570,11 @@ fn uv_is_zero_and_n_is_ng_without_texcoords_and_normals() {
 #[test]
 fn regression_an_unwritable_preview_leaves_the_previous_exr_alone() {
     // QA B4: the EXR was truncated before the preview path failed.
-    let dir = tempfile::tempdir().unwrap();
-    let mesh = dir.path().join("tri.obj");
-    std::fs::write(&mesh, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
-    let exr = dir.path().join("good.exr");
+    let dir = Scratch::new();
+    let mesh = dir.file("tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    let exr = dir.path("good.exr");
     let run = |extra: &[&str]| {
-        assert_cmd::Command::cargo_bin("raypick")
-            .unwrap()
+        raypick()
             .arg("render")
             .arg(&mesh)
             .args(["--size", "8x8", "-o"])
@@ -615,12 +585,11 @@ fn regression_an_unwritable_preview_leaves_the_previous_exr_alone() {
     run(&[]).success();
     let before = std::fs::read(&exr).unwrap();
     assert!(!before.is_empty());
-    let bad = dir.path().join("no/such/dir/p.png");
+    let bad = dir.path("no/such/dir/p.png");
     run(&["--preview", bad.to_str().unwrap()]).code(2);
     assert_eq!(std::fs::read(&exr).unwrap(), before);
-    let fresh = dir.path().join("fresh.exr");
-    assert_cmd::Command::cargo_bin("raypick")
-        .unwrap()
+    let fresh = dir.path("fresh.exr");
+    raypick()
         .arg("render")
         .arg(&mesh)
         .args(["--size", "8x8", "-o"])

@@ -1,12 +1,15 @@
-//! Bad glTF input: each of the 50 invalid files either fails with exit code 2 and
-//! one message naming the file and the problem, or (for the few that are loadable)
-//! loads with a warning saying what was ignored. Never a panic. Plus synthetic files
-//! that would make a trusting loader allocate without bound, and a sweep over every
-//! sample in ../shared/assets when that folder exists.
+//! Bad and unusual glTF input: each of the 50 invalid files either fails with exit
+//! code 2 and one message naming the file and the problem, or (for the few that are
+//! loadable) loads with a warning saying what was ignored; never a panic. Plus
+//! handmade files: sizes that would make a trusting loader allocate without bound,
+//! quantized and custom attributes, node weights, unused nodes and packed views, a
+//! file without scenes, a sparse index accessor, and `--scene` on the command line.
 
-use assert_cmd::Command;
+use glam::Vec3;
 use raypick::scene::{LoadOptions, Scene};
 use std::path::{Path, PathBuf};
+
+use crate::support::{Scratch, fixture, raypick};
 
 enum Expect {
     /// Exit 2; the message contains this.
@@ -154,9 +157,7 @@ const CASES: &[(&str, Expect)] = &[
 ];
 
 fn case_file(dir: &str) -> PathBuf {
-    let d = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/invalid")
-        .join(dir);
+    let d = fixture("invalid").join(dir);
     std::fs::read_dir(&d)
         .unwrap_or_else(|e| panic!("{}: {e}", d.display()))
         .map(|e| e.unwrap().path())
@@ -169,8 +170,7 @@ fn every_invalid_file_fails_clearly_or_loads_with_a_warning() {
     assert_eq!(CASES.len(), 50);
     for (dir, expect) in CASES {
         let file = case_file(dir);
-        let out = Command::cargo_bin("raypick")
-            .unwrap()
+        let out = raypick()
             .args(["info", "--json"])
             .arg(&file)
             .output()
@@ -215,12 +215,6 @@ fn every_invalid_file_fails_clearly_or_loads_with_a_warning() {
     }
 }
 
-fn write(dir: &Path, name: &str, json: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, json).unwrap();
-    p
-}
-
 fn load_err(p: &Path) -> String {
     match Scene::load(p, &LoadOptions::default()) {
         Ok(s) => panic!("{} loaded: {:?}", p.display(), s.warnings()),
@@ -230,18 +224,16 @@ fn load_err(p: &Path) -> String {
 
 #[test]
 fn sizes_are_checked_before_allocating() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = Scratch::new();
     // a zero-filled accessor of 10^12 elements
-    let p = write(
-        dir.path(),
+    let p = dir.file(
         "huge.gltf",
         r#"{"asset":{"version":"2.0"},"accessors":[{"componentType":5126,"type":"VEC3","count":1000000000000}],
            "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#,
     );
     assert!(load_err(&p).contains("more zero-filled elements"));
     // a count whose byte range overflows 64 bits
-    let p = write(
-        dir.path(),
+    let p = dir.file(
         "overflow.gltf",
         r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAA","byteLength":12}],
            "bufferViews":[{"buffer":0,"byteLength":12,"byteStride":252}],
@@ -249,16 +241,14 @@ fn sizes_are_checked_before_allocating() {
     );
     assert!(load_err(&p).contains("but buffer view 0 has only 12 bytes"));
     // a buffer claiming 1 TB from a 3-byte file
-    std::fs::write(dir.path().join("small.bin"), [1u8, 2, 3]).unwrap();
-    let p = write(
-        dir.path(),
+    dir.file("small.bin", [1u8, 2, 3]);
+    let p = dir.file(
         "big_buffer.gltf",
         r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"small.bin","byteLength":1000000000000}]}"#,
     );
     assert!(load_err(&p).contains("has only 3 bytes"));
     // a percent-escape that is not UTF-8 (the crate panics on it)
-    let p = write(
-        dir.path(),
+    let p = dir.file(
         "escape.gltf",
         r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"a%ff%fe.bin","byteLength":4}]}"#,
     );
@@ -267,11 +257,10 @@ fn sizes_are_checked_before_allocating() {
     let mut glb = b"glTF".to_vec();
     glb.extend_from_slice(&2u32.to_le_bytes());
     glb.extend_from_slice(&u32::MAX.to_le_bytes());
-    let p = dir.path().join("huge.glb");
-    std::fs::write(&p, &glb).unwrap();
+    let p = dir.file("huge.glb", &glb);
     assert!(load_err(&p).contains("4294967295"));
     // --scene out of range names the flag
-    let p = write(dir.path(), "empty.gltf", r#"{"asset":{"version":"2.0"}}"#);
+    let p = dir.file("empty.gltf", r#"{"asset":{"version":"2.0"}}"#);
     let e = Scene::load(&p, &LoadOptions { scene: Some(3) })
         .unwrap_err()
         .to_string();
@@ -306,15 +295,12 @@ fn quantized_and_custom_attributes_from_a_handmade_file() {
         "nodes":[{{"mesh":0,"scale":[0.5,0.5,0.5]}}],"scenes":[{{"nodes":[0]}}]}}"#,
         bytes.len()
     );
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "q.gltf", &json);
+    let dir = Scratch::new();
+    let p = dir.file("q.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
     assert_eq!(s.triangles().len(), 1);
     // fan (1, 2, 0), scaled by 0.5
-    assert_eq!(
-        s.triangles()[0],
-        [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::ZERO]
-    );
+    assert_eq!(s.triangles()[0], [Vec3::X, Vec3::Y, Vec3::ZERO]);
     let c = s.attribute("color_0").unwrap();
     assert_eq!(c.components, 4);
     assert_eq!(c.value(c.corners[0][0]), &[0.0, 1.0, 0.0, 1.0]);
@@ -347,10 +333,10 @@ fn node_weights_unused_nodes_and_packed_views() {
         base64(&bytes),
         bytes.len()
     );
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "w.gltf", &json);
+    let dir = Scratch::new();
+    let p = dir.file("w.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
-    assert_eq!(s.triangles()[0][2], glam::Vec3::new(0.0, 1.0, 1.0));
+    assert_eq!(s.triangles()[0][2], Vec3::new(0.0, 1.0, 1.0));
     assert!(
         s.warnings()
             .iter()
@@ -363,7 +349,7 @@ fn node_weights_unused_nodes_and_packed_views() {
         r#""scenes":[{"nodes":[0]}]"#,
         r#""scenes":[{"nodes":[0,1]}]"#,
     );
-    let p = write(dir.path(), "w2.gltf", &bad);
+    let p = dir.file("w2.gltf", &bad);
     let e = load_err(&p);
     assert!(
         e.contains("node 1 refers to mesh 9, which does not exist"),
@@ -383,8 +369,8 @@ fn a_file_without_scenes_shows_its_root_nodes() {
         "nodes":[{{"mesh":0,"children":[2]}},{{"mesh":0,"translation":[5,0,0]}},{{"mesh":0,"translation":[0,5,0]}}]}}"#,
         base64(&bytes)
     );
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "noscene.gltf", &json);
+    let dir = Scratch::new();
+    let p = dir.file("noscene.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
     // roots 0 and 1, and node 2 under node 0
     assert_eq!(s.triangles().len(), 3);
@@ -418,22 +404,20 @@ fn sparse_index_accessor_without_buffer_view() {
         base64(&bytes),
         bytes.len()
     );
-    let dir = tempfile::tempdir().unwrap();
-    let p = write(dir.path(), "sparse.gltf", &json);
+    let dir = Scratch::new();
+    let p = dir.file("sparse.gltf", &json);
     let s = Scene::load(&p, &LoadOptions::default()).unwrap();
     assert_eq!(s.triangles().len(), 2);
     assert_eq!(
         s.triangles()[1],
-        [glam::Vec3::ZERO, glam::Vec3::new(1., 1., 0.), glam::Vec3::Y]
+        [Vec3::ZERO, Vec3::new(1., 1., 0.), Vec3::Y]
     );
 }
 
 #[test]
 fn scene_flag_on_the_command_line() {
-    let f = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/gltf/MultipleScenes/glTF/MultipleScenes.gltf");
-    let out = Command::cargo_bin("raypick")
-        .unwrap()
+    let f = fixture("gltf/MultipleScenes/glTF/MultipleScenes.gltf");
+    let out = raypick()
         .args(["info", "--json", "--scene", "0"])
         .arg(&f)
         .output()
@@ -441,8 +425,7 @@ fn scene_flag_on_the_command_line() {
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["triangles"], 1);
-    let out = Command::cargo_bin("raypick")
-        .unwrap()
+    let out = raypick()
         .args(["info", "--scene", "7"])
         .arg(&f)
         .output()
@@ -471,60 +454,4 @@ fn base64(bytes: &[u8]) -> String {
         }
     }
     s
-}
-
-/// Every sample under ../shared/assets/gltf loads without panicking, with a
-/// sensible triangle count. Skips (passes) when ../shared is not there.
-#[test]
-fn every_shared_sample_loads() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let Some(dir) = [
-        root.join("../shared/assets/gltf"),
-        PathBuf::from("/work/shared/assets/gltf"),
-    ]
-    .into_iter()
-    .find(|d| d.is_dir()) else {
-        eprintln!("../shared/assets/gltf not found: skipped");
-        return;
-    };
-    let mut files = Vec::new();
-    let mut stack = vec![dir];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "gltf" || x == "glb") {
-                files.push(p);
-            }
-        }
-    }
-    files.sort();
-    let empty_ok = |p: &Path| {
-        let n = p.to_string_lossy();
-        [
-            "_00.",
-            "_01.",
-            "_02.",
-            "_03.",
-            "_07.",
-            "_08.",
-            "_09.",
-            "_10.",
-            "Empty.gltf",
-            "OnlyAccessors.gltf",
-        ]
-        .iter()
-        .any(|k| n.contains(k))
-    };
-    assert!(files.len() > 50, "{}", files.len());
-    for f in &files {
-        let s = std::panic::catch_unwind(|| Scene::load(f, &LoadOptions::default()))
-            .unwrap_or_else(|_| panic!("{}: panicked", f.display()))
-            .unwrap_or_else(|e| panic!("{e}"));
-        let n = s.triangles().len();
-        assert!(n < 10_000_000, "{}: {n}", f.display());
-        assert!(n > 0 || empty_ok(f), "{}: no triangles", f.display());
-        assert_eq!(s.skipped().degenerate, 0, "{}", f.display());
-    }
 }

@@ -1,9 +1,7 @@
 //! `raypick pick`: hit records for pixels, equal to what `render` shows there.
 
-#[path = "support/render.rs"]
-mod support;
-
-use support::*;
+use crate::support::images::Exr;
+use crate::support::{Scratch, fails, jsonl, ok, raypick, s};
 
 const CAM: [&str; 8] = [
     "--eye",
@@ -16,7 +14,7 @@ const CAM: [&str; 8] = [
     "64x48",
 ];
 
-fn pick(fx: &Fixture, extra: &[&str], stdin: Option<&str>) -> Vec<serde_json::Value> {
+fn pick(fx: &Scratch, extra: &[&str], stdin: Option<&str>) -> Vec<serde_json::Value> {
     let mesh = fx.scene();
     let mut args = vec!["pick", s(&mesh)];
     args.extend_from_slice(&CAM);
@@ -37,7 +35,7 @@ fn pick(fx: &Fixture, extra: &[&str], stdin: Option<&str>) -> Vec<serde_json::Va
 
 #[test]
 fn pick_equals_the_pixels_of_render() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let exr = fx.path("r.exr");
     ok(&[&["render", s(&fx.scene()), "-o", s(&exr), "-q"][..], &CAM].concat());
     let e = Exr::read(&exr);
@@ -95,7 +93,7 @@ fn pick_equals_the_pixels_of_render() {
 
 #[test]
 fn pixels_from_stdin() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let flags = pick(&fx, &["--pixel", "10,20", "--pixel", "32,24"], None);
     let piped = pick(&fx, &[], Some("# x,y\n10,20\n\n32 24\n"));
     assert_eq!(flags, piped);
@@ -103,7 +101,7 @@ fn pixels_from_stdin() {
 
 #[test]
 fn csv_has_pixel_columns() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     let out = ok(&[
         &[
@@ -127,7 +125,7 @@ fn csv_has_pixel_columns() {
 
 #[test]
 fn query_options_apply() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let all = pick(&fx, &["--pixel", "32,24", "--query", "all"], None);
     assert!(all.len() >= 2, "the box's near and far sides: {all:?}");
     assert_eq!(all[0]["hit_index"], 0);
@@ -139,7 +137,7 @@ fn query_options_apply() {
 
 #[test]
 fn pixels_outside_the_image_are_named() {
-    let fx = Fixture::new();
+    let fx = Scratch::new();
     let mesh = fx.scene();
     let err = fails(&[&["pick", s(&mesh), "--pixel", "64,0"][..], &CAM].concat());
     assert!(

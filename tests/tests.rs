@@ -1,0 +1,54 @@
+//! The integration tests of raypick, in one test binary.
+//!
+//! They check the library through its public API and the `raypick` binary as a
+//! process, against brute force, hand-computed values and independent readings of
+//! the input files. One module per topic:
+//!
+//! * [`bvh`]: every BVH query equals brute force, for every build quality, kernel
+//!   and SIMD path, one ray at a time and in batches and packets, on hard scenes.
+//! * [`kernels`]: the triangle kernels on single triangles, attribute interpolation.
+//! * [`watertight`]: rays never slip through a closed mesh; crossings are counted.
+//! * [`rays`]: ray input formats and bad ray lines, through `cast`.
+//! * [`records`]: output formats, fields, queries and their options, through `cast`.
+//! * [`cli`]: `info`, `cast` and `bench` as processes: mesh errors, stats, threads,
+//!   ordering, co-processes, closed pipes.
+//! * [`camera`]: camera flags and files, `rays`.
+//! * [`render`]: `render`'s EXR channels and PNG previews, `rays | cast` against it.
+//! * [`pick`]: `pick` equals `render`'s pixels.
+//! * [`gltf`]: glTF loading against an independent reading of the files; the
+//!   opt-in sweep of the shared assets (`RAYPICK_SHARED_ASSETS`, run with
+//!   `--ignored`).
+//! * [`gltf_invalid`]: bad and unusual glTF files fail clearly or load with a warning.
+//!
+//! Helpers (running the binary, fixtures, scratch directories, typed records,
+//! scenes, ray generators, reference intersections, EXR readers) live in
+//! [`support`], each defined once. The modules live in `tests/tests/`, named by
+//! `#[path]` (a crate root's `mod foo;` would look for `tests/foo.rs`); nothing
+//! else sits directly in `tests/`, where every file would become a test binary of
+//! its own.
+
+#[path = "tests/support/mod.rs"]
+mod support;
+
+#[path = "tests/bvh.rs"]
+mod bvh;
+#[path = "tests/camera.rs"]
+mod camera;
+#[path = "tests/cli.rs"]
+mod cli;
+#[path = "tests/gltf.rs"]
+mod gltf;
+#[path = "tests/gltf_invalid.rs"]
+mod gltf_invalid;
+#[path = "tests/kernels.rs"]
+mod kernels;
+#[path = "tests/pick.rs"]
+mod pick;
+#[path = "tests/rays.rs"]
+mod rays;
+#[path = "tests/records.rs"]
+mod records;
+#[path = "tests/render.rs"]
+mod render;
+#[path = "tests/watertight.rs"]
+mod watertight;
