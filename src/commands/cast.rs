@@ -44,7 +44,10 @@ pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
     let open = move || match &path {
         Some(p) => {
             let file = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
-            let reader = Box::new(Counted { inner: file, read: counter });
+            let reader = Box::new(Counted {
+                inner: file,
+                read: counter,
+            });
             rays::open_reader(p.display().to_string(), reader, Some(p), format, defaults)
         }
         None => rays::open(None, format, defaults),
@@ -64,7 +67,15 @@ pub fn run(c: &Cast, common: &Common) -> Result<(), Error> {
         .and_then(|p| std::fs::metadata(p).ok())
         .map(|m| m.len());
     let progress = size.map(|total| (read, total));
-    stream_records(&engine, &mut source, r, c.on_error, common, started, progress)
+    stream_records(
+        &engine,
+        &mut source,
+        r,
+        c.on_error,
+        common,
+        started,
+        progress,
+    )
 }
 
 /// A reader that counts the bytes read through it.

@@ -15,9 +15,9 @@ use raypick::engine::{Engine, EngineBuilder, EngineTimes};
 use raypick::scene::Scene;
 use raypick::stream::{Counts, Report, Timings};
 use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::path::PathBuf;
 use std::time::Instant;
 
 /// Runs a checked command line.
