@@ -85,3 +85,49 @@ pub fn catch_panic<T>(f: impl FnOnce() -> T) -> Option<T> {
 pub fn panic_is_caught() -> bool {
     CATCHING.with(|c| c.get())
 }
+
+/// The name of `known` nearest to `name` (case-insensitive edit distance of at
+/// most a third of its length, and at least 1), for did-you-mean hints.
+pub fn closest_name<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
+    let name = name.to_ascii_lowercase();
+    let limit = (name.chars().count() / 3).max(1);
+    known
+        .iter()
+        .map(|k| (edit_distance(&name, &k.to_ascii_lowercase()), *k))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, k)| k)
+}
+
+/// Levenshtein distance between two short strings.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (above + 1)
+                .min(row[j] + 1)
+                .min(diagonal + (ca != *cb) as usize);
+            diagonal = above;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unknown_names_get_the_nearest_known_one() {
+        let known = ["position", "triangle", "texcoord_0", "t", "u"];
+        assert_eq!(closest_name("postion", &known), Some("position"));
+        assert_eq!(closest_name("Triangle", &known), Some("triangle"));
+        assert_eq!(closest_name("texcoord0", &known), Some("texcoord_0"));
+        assert_eq!(closest_name("banana", &known), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+}

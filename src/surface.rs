@@ -80,8 +80,11 @@ impl AttributeSet {
                                 .filter(|n| *n != "normal"),
                         )
                         .collect();
+                    let hint = crate::error::closest_name(name, &have)
+                        .map(|near| format!(" (did you mean {near:?}?)"))
+                        .unwrap_or_default();
                     return Err(format!(
-                        "--attributes: the mesh has no attribute {name:?} (it has: {})",
+                        "--attributes: the mesh has no attribute {name:?}{hint} (it has: {})",
                         have.join(", ")
                     ));
                 }

@@ -12,6 +12,8 @@
 //! * [`records`]: output formats, fields, queries and their options, through `cast`.
 //! * [`cli`]: `info`, `cast` and `bench` as processes: mesh errors, stats, threads,
 //!   ordering, co-processes, closed pipes.
+//! * [`command_line`]: help, completions and the man page, several meshes as one
+//!   scene, mistakes that are errors rather than quiet wrong answers.
 //! * [`camera`]: camera flags and files, `rays`.
 //! * [`render`]: `render`'s EXR channels and PNG previews, `rays | cast` against it.
 //! * [`pick`]: `pick` equals `render`'s pixels.
@@ -36,6 +38,8 @@ mod bvh;
 mod camera;
 #[path = "tests/cli.rs"]
 mod cli;
+#[path = "tests/command_line.rs"]
+mod command_line;
 #[path = "tests/gltf.rs"]
 mod gltf;
 #[path = "tests/gltf_invalid.rs"]

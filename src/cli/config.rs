@@ -245,19 +245,8 @@ fn tracing(a: &args::TracingArgs) -> Tracing {
 }
 
 fn rays(a: args::RaysArgs) -> Result<Rays, Error> {
-    let camera = camera(&a.camera)?;
-    let posed = camera.camera_to_world.is_some() || camera.world_to_camera.is_some();
-    if a.meshes.is_empty() && !posed && (camera.eye.is_none() || camera.target.is_none()) {
-        let what = if camera.gltf_camera.is_some() {
-            "--gltf-camera needs the glTF file it names"
-        } else {
-            "without a mesh to frame the view, give the camera in full: --eye and --target, \
-             or a pose (--camera-to-world or --world-to-camera)"
-        };
-        return Err(Error::usage(format!("raypick rays: {what}")));
-    }
     Ok(Rays {
-        camera,
+        camera: camera(&a.camera)?,
         meshes: a.meshes,
         format: a.format.into(),
         output: a.output,

@@ -15,7 +15,7 @@ use raypick::Error;
 use raypick::engine::Engine;
 use raypick::output::{Destination, push_f32};
 use raypick::rays::RayFormat;
-use raypick::rays::camera::Camera;
+use raypick::rays::camera::{Camera, Spec};
 
 /// Rays formatted per chunk.
 const CHUNK: u64 = 1 << 16;
@@ -27,12 +27,32 @@ pub fn run(c: &Rays, common: &Common) -> Result<(), Error> {
         true => None,
     };
     let camera = Camera::from_spec(&c.camera, scene.as_ref())?;
+    if scene.is_none() {
+        whole_camera(&c.camera)?;
+    }
     if common.verbose {
         note!("raypick: camera: {}", camera.as_flags());
     }
     let mut out = Destination::open(c.output.as_deref())?;
     write_rays(&camera, c.format, &mut out)?;
     out.finish()
+}
+
+/// Without a mesh, the camera cannot be framed on anything: it must be given in
+/// full (a camera made up from nothing would be a quiet wrong answer).
+fn whole_camera(spec: &Spec) -> Result<(), Error> {
+    let posed = spec.camera_to_world.is_some() || spec.world_to_camera.is_some();
+    let aimed = spec.target.is_some() || spec.equirect;
+    if posed || (spec.eye.is_some() && aimed) {
+        return Ok(());
+    }
+    let what = if spec.gltf_camera.is_some() {
+        "--gltf-camera needs the glTF file it names"
+    } else {
+        "without a mesh to frame the view, give the camera in full: --eye and --target \
+         (or --eye and --equirect), or a pose (--camera-to-world or --world-to-camera)"
+    };
+    Err(Error::usage(format!("raypick rays: {what}")))
 }
 
 /// Streams every ray of `camera` to `out` in `format`.

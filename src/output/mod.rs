@@ -264,9 +264,12 @@ fn parse_fields(
                 let mut known: Vec<&str> = Field::NAMED.iter().map(|(n, _)| *n).collect();
                 known.extend(attrs.entries.iter().map(|(n, _, _)| n.as_str()));
                 let hint = if scene.attributes().iter().any(|a| a.name == name) {
-                    " (it is an attribute: add it to --attributes)"
+                    " (it is an attribute: add it to --attributes)".to_string()
                 } else {
-                    ""
+                    match crate::error::closest_name(name, &known) {
+                        Some(near) => format!(" (did you mean {near:?}?)"),
+                        None => String::new(),
+                    }
                 };
                 return Err(format!(
                     "--fields: unknown field {name:?}{hint}; known: {}",

@@ -239,12 +239,30 @@ fn rays_jsonl_and_json_read_back_in_cast() {
 fn rays_to_a_file_and_a_closed_pipe() {
     let fx = Scratch::new();
     let file = fx.path("rays.csv");
-    ok(&["rays", "--size", "5x5", "-o", s(&file)]);
+    ok(&[
+        "rays",
+        "--size",
+        "5x5",
+        "--eye",
+        "0,0,5",
+        "--target",
+        "0,0,0",
+        "-o",
+        s(&file),
+    ]);
     assert_eq!(std::fs::read_to_string(&file).unwrap().lines().count(), 26);
     // A 16k x 16k camera streams: reading one line and closing the pipe ends it
     // quietly, without first making 2^28 rays.
     let mut child = raypick_process()
-        .args(["rays", "--size", "16384x16384"])
+        .args([
+            "rays",
+            "--size",
+            "16384x16384",
+            "--eye",
+            "0,0,5",
+            "--target",
+            "0,0,0",
+        ])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -386,8 +386,11 @@ fn rays_piped_to_cast_equal_render_bit_for_bit() {
 
 #[test]
 fn rays_do_not_depend_on_threads() {
-    let a = ok(&["rays", "--size", "300x300", "--threads", "1"]);
-    let b = ok(&["rays", "--size", "300x300", "--threads", "2"]);
+    let cam = [
+        "rays", "--size", "300x300", "--eye", "1,2,3", "--target", "0,0,0",
+    ];
+    let a = ok(&[&cam[..], &["--threads", "1"]].concat());
+    let b = ok(&[&cam[..], &["--threads", "2"]].concat());
     assert_eq!(a, b);
 }
 

@@ -1,0 +1,238 @@
+//! The command line explaining itself and refusing mistakes: help, completions and
+//! the man page; several meshes as one scene; a bad mesh reported while the rays
+//! are still coming; flags that would give a quiet wrong answer are errors.
+
+use crate::support::{Scratch, fails, fixture, jsonl, ok, raypick, raypick_process, s};
+use std::io::Write;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+const SUBCOMMANDS: [&str; 6] = ["info", "cast", "render", "pick", "rays", "bench"];
+
+#[test]
+fn every_subcommand_help_has_examples_and_no_internals() {
+    for sub in SUBCOMMANDS {
+        let help = String::from_utf8(ok(&[sub, "--help"])).unwrap();
+        assert!(help.contains("Examples:"), "{sub}: {help}");
+        for internal in ["[`", "notes", "seed document", "HAZARDS", "DESIGN", "::"] {
+            assert!(!help.contains(internal), "{sub} help mentions {internal:?}");
+        }
+        if sub != "rays" {
+            assert!(help.contains("OBJ, glTF"), "{sub}: MESH is described");
+        }
+    }
+    let cast = String::from_utf8(ok(&["cast", "--help"])).unwrap();
+    for needed in [
+        "ox,oy,oz,dx,dy,dz",
+        "geometric_normal",
+        "texcoord_0",
+        "hit_index",
+    ] {
+        assert!(cast.contains(needed), "cast help lacks {needed}");
+    }
+}
+
+#[test]
+fn completions_for_every_shell_and_a_man_page() {
+    for shell in ["bash", "zsh", "fish", "powershell", "elvish"] {
+        let script = String::from_utf8(ok(&["completions", shell])).unwrap();
+        assert!(script.contains("raypick"), "{shell}");
+        assert!(script.contains("render"), "{shell}: subcommands complete");
+    }
+    let man = String::from_utf8(ok(&["man"])).unwrap();
+    assert!(man.contains(".TH raypick"), "{man}");
+    assert!(man.contains("cast"));
+    assert!(fails(&["completions", "tcsh"]).contains("possible values"));
+}
+
+#[test]
+fn unknown_fields_and_attributes_get_a_suggestion() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let err = fails(&["cast", s(&sphere), "--fields", "ray,postion"]);
+    assert!(err.contains("did you mean \"position\""), "{err}");
+    let err = fails(&["cast", s(&sphere), "--attributes", "normals"]);
+    assert!(err.contains("did you mean \"normal\""), "{err}");
+}
+
+#[test]
+fn several_meshes_are_one_scene_with_file_ids_and_continuing_numbers() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let boxed = fixture("gltf/Box/glTF/Box.gltf");
+    let spot = fixture("obj/spot/spot.obj");
+    // The cow (file 1) reaches nearer to z = 5 than the unit box (file 0) does.
+    let rays = "0,0,5,0,0,-1\n";
+    let one = jsonl(&ok_stdin(
+        &["cast", s(&spot), "--fields", "t,triangle"],
+        rays,
+    ));
+    let both = jsonl(&ok_stdin(
+        &[
+            "cast",
+            s(&boxed),
+            s(&spot),
+            "--fields",
+            "file,t,triangle,mesh",
+        ],
+        rays,
+    ));
+    let info_box = info(&[s(&boxed)]);
+    let boxed_triangles = info_box["triangles"].as_u64().unwrap();
+    let boxed_meshes = info_box["meshes"].as_u64().unwrap();
+    // The cow is hit at the same distance; its ids come after the box's.
+    assert_eq!(both[0]["file"], 1);
+    assert_eq!(both[0]["t"], one[0]["t"]);
+    assert_eq!(
+        both[0]["triangle"].as_u64().unwrap(),
+        one[0]["triangle"].as_u64().unwrap() + boxed_triangles
+    );
+    assert_eq!(both[0]["mesh"].as_u64().unwrap(), boxed_meshes);
+    // info adds the files up.
+    let sum = info(&[s(&boxed), s(&spot), s(&sphere)]);
+    let parts: Vec<serde_json::Value> = [&boxed, &spot, &sphere]
+        .iter()
+        .map(|p| info(&[s(p)]))
+        .collect();
+    for key in ["triangles", "meshes", "vertices"] {
+        let want: u64 = parts.iter().map(|p| p[key].as_u64().unwrap()).sum();
+        assert_eq!(sum[key].as_u64().unwrap(), want, "{key}");
+    }
+    // One file: no `file` field unless asked for.
+    let single = jsonl(&ok_stdin(&["cast", s(&spot)], rays));
+    assert!(single[0].get("file").is_none());
+    // The default fields of several files include it.
+    let default = jsonl(&ok_stdin(&["cast", s(&boxed), s(&spot)], rays));
+    assert_eq!(default[0]["file"], 1);
+}
+
+fn ok_stdin(args: &[&str], stdin: &str) -> Vec<u8> {
+    let out = raypick().args(args).write_stdin(stdin).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+fn info(meshes: &[&str]) -> serde_json::Value {
+    let mut args = vec!["info", "--json"];
+    args.extend_from_slice(meshes);
+    serde_json::from_slice(&ok(&args)).unwrap()
+}
+
+/// A mistyped mesh path is reported at once, while stdin stays open and has sent
+/// nothing; the old pipeline waited for the first bytes of the pipe.
+#[test]
+fn regression_a_bad_mesh_is_reported_while_stdin_stays_open() {
+    let mut child = raypick_process()
+        .args(["cast", "no/such/mesh.obj"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stdin = child.stdin.take().unwrap();
+    let started = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break Some(status);
+        }
+        if started.elapsed() > Duration::from_secs(20) {
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let Some(status) = status else {
+        child.kill().unwrap();
+        panic!("cast waited for stdin before reporting the missing mesh");
+    };
+    drop(stdin);
+    assert_eq!(status.code(), Some(2));
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert!(err.contains("no/such/mesh.obj"), "{err}");
+}
+
+#[test]
+fn an_output_extension_raypick_cannot_write_is_an_error() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let out = fx.path("hits.parquet");
+    let mut child = raypick_process()
+        .args(["cast", s(&sphere), "-o", s(&out)])
+        .stdin(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"0,0,5,0,0,-1\n")
+        .unwrap();
+    let done = child.wait_with_output().unwrap();
+    assert_eq!(done.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert!(
+        err.contains("hits.parquet") && err.contains(".jsonl"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written");
+    // An explicit --format writes what it names, whatever the extension.
+    let rays = "0,0,5,0,0,-1\n";
+    raypick()
+        .args(["cast", s(&sphere), "-o", s(&out), "--format", "csv"])
+        .write_stdin(rays)
+        .assert()
+        .success();
+    assert!(std::fs::read_to_string(&out).unwrap().starts_with("ray,"));
+}
+
+#[test]
+fn rays_without_a_mesh_need_a_whole_camera() {
+    let err = fails(&["rays", "--size", "2x2"]);
+    assert!(err.contains("--eye and --target"), "{err}");
+    let err = fails(&["rays", "--gltf-camera", "0"]);
+    assert!(err.contains("--gltf-camera"), "{err}");
+    let rays = ok(&[
+        "rays", "--size", "2x2", "--eye", "0,0,5", "--target", "0,0,0",
+    ]);
+    assert_eq!(String::from_utf8(rays).unwrap().lines().count(), 5);
+}
+
+#[test]
+fn bench_takes_every_query_and_culling() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "bench",
+            s(&sphere),
+            "--random",
+            "500",
+            "--repeat",
+            "1",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let out = String::from_utf8(ok(&args)).unwrap();
+        serde_json::from_str(out.lines().last().unwrap()).unwrap()
+    };
+    for q in ["closest", "any", "all", "count"] {
+        let r = run(&["--query", q]);
+        assert_eq!(r["query"], q);
+        assert_eq!(r["rays"], 500);
+    }
+    // Random rays start outside the sphere: culling front faces leaves only the
+    // hits on the far side's back faces, culling back faces the near front faces;
+    // both see the same rays hit.
+    let front = run(&["--cull", "front"]);
+    let back = run(&["--cull", "back"]);
+    let none = run(&[]);
+    assert_eq!(front["hits"], none["hits"]);
+    assert_eq!(back["hits"], none["hits"]);
+    let count = run(&["--query", "count"]);
+    assert_eq!(count["hits"], none["hits"], "every hit ray crosses twice");
+}
