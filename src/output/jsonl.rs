@@ -10,9 +10,15 @@
 //! ```
 //!
 //! - `ray`: 0-based data-line index; `id`: the input id, verbatim; `pixel`: `[x,y]`.
-//! - A miss is `{"ray":N,"hit":false}` (plus `id` / `pixel`).
+//! - Every record carries every field of the schema, null where it has no value,
+//!   so readers that infer a schema from the first rows see every column: a miss
+//!   with the default fields is `{"ray":N,"hit":false,"t":null,"position":null,...}`,
+//!   with `--fields ray,hit,t` it is `{"ray":N,"hit":false,"t":null}`. `id` and
+//!   `pixel` are there when the first rays of the input carry them (as CSV's
+//!   columns), null on a ray without one.
 //! - `count` records are `{"ray":N,"count":K}`.
-//! - `--on-error record` writes `{"ray":N,"error":"..."}` for a bad line.
+//! - `--on-error record` writes `{"ray":N,"error":"..."}` for a bad line (plus
+//!   `id` / `pixel` when the line had them).
 //! - Vectors are arrays; `node`, `node_name`, `mesh_name`, `material` are null when
 //!   absent; an attribute the triangle lacks is null; numbers are shortest
 //!   round-trip; non-finite attribute values are null.
@@ -66,6 +72,13 @@ impl Obj<'_> {
         self.first = false;
         self.out.extend_from_slice(k);
     }
+
+    /// A member whose value is null.
+    fn null(&mut self, k: &[u8]) {
+        self.key(k);
+        self.out.extend_from_slice(b"null");
+    }
+
     fn close(self) {
         if self.first {
             self.out.push(b'{');
@@ -158,20 +171,25 @@ impl Format for Jsonl<'_> {
         }
         let input = record.input();
         let mut o = Obj { out, first: true };
+        // Error records carry what the input had and the message; every other
+        // record carries every field of the schema, null where it has no value.
+        let error = matches!(record, Record::Error { .. });
         for (&f, key) in self.schema.fields.iter().zip(&self.keys) {
             match f {
                 Field::Ray => {
                     o.key(key);
                     push_int(o.out, input.index);
                 }
-                Field::Id => {
-                    if let Some(id) = &input.id {
+                Field::Id => match &input.id {
+                    Some(id) => {
                         o.key(key);
                         o.out.extend_from_slice(id.0.as_bytes());
                     }
-                }
-                Field::Pixel => {
-                    if let Some([x, y]) = input.pixel {
+                    None if self.schema.has_id && !error => o.null(key),
+                    None => {}
+                },
+                Field::Pixel => match input.pixel {
+                    Some([x, y]) => {
                         o.key(key);
                         o.out.push(b'[');
                         push_int(o.out, x);
@@ -179,7 +197,10 @@ impl Format for Jsonl<'_> {
                         push_int(o.out, y);
                         o.out.push(b']');
                     }
-                }
+                    None if self.schema.has_pixel && !error => o.null(key),
+                    None => {}
+                },
+                _ if error => {}
                 Field::Hit => match record {
                     Record::Hit { .. } => {
                         o.key(key);
@@ -189,28 +210,28 @@ impl Format for Jsonl<'_> {
                         o.key(key);
                         o.out.extend_from_slice(b"false");
                     }
-                    _ => {}
+                    _ => o.null(key),
                 },
-                Field::Count => {
-                    if let Record::Count { count, .. } = record {
+                Field::Count => match record {
+                    Record::Count { count, .. } => {
                         o.key(key);
                         push_int(o.out, *count);
                     }
-                }
-                Field::HitIndex => {
-                    if let Record::Hit {
+                    _ => o.null(key),
+                },
+                Field::HitIndex => match record {
+                    Record::Hit {
                         hit_index: Some(k), ..
-                    } = record
-                    {
+                    } => {
                         o.key(key);
                         push_int(o.out, *k);
                     }
-                }
-                f => {
-                    if let Record::Hit { surface, .. } = record {
-                        self.hit_field(&mut o, key, f, surface);
-                    }
-                }
+                    _ => o.null(key),
+                },
+                f => match record {
+                    Record::Hit { surface, .. } => self.hit_field(&mut o, key, f, surface),
+                    _ => o.null(key),
+                },
             }
         }
         if let Record::Error { message, .. } = record {
