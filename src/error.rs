@@ -86,6 +86,21 @@ pub fn panic_is_caught() -> bool {
     CATCHING.with(|c| c.get())
 }
 
+/// `x` as messages show numbers: the shortest text that reads back as `x`, in
+/// scientific notation for very large and very small magnitudes (`1e39`, not
+/// forty digits), `inf`, `-inf` and `NaN` by name.
+pub fn number(x: f64) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if a != 0.0 && !(1e-5..1e16).contains(&a) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 /// The name of `known` nearest to `name` (case-insensitive edit distance of at
 /// most a third of its length, and at least 1), for did-you-mean hints.
 pub fn closest_name<'a>(name: &str, known: &[&'a str]) -> Option<&'a str> {
@@ -120,6 +135,18 @@ fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn numbers_print_short() {
+        assert_eq!(number(1e39), "1e39");
+        assert_eq!(number(-2.5e-7), "-2.5e-7");
+        assert_eq!(number(1.5), "1.5");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(1e15), "1000000000000000");
+        assert_eq!(number(f64::INFINITY), "inf");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(0.1f32 as f64).parse::<f64>().unwrap(), 0.1f32 as f64);
+    }
 
     #[test]
     fn unknown_names_get_the_nearest_known_one() {

@@ -25,9 +25,10 @@
 //! - An equirectangular camera sits at `eye` (default: the centre of the bounds)
 //!   and looks towards `target` (default: -z, the way a glTF camera looks).
 
-use super::spec::Spec;
+use super::spec::{MAX_COORD, Spec};
 use super::{Camera, Pose, Projection};
 use crate::Error;
+use crate::error::number;
 use crate::scene::{Bounds, Scene, SceneCamera};
 use glam::{DMat3, DMat4, DVec3, Vec3};
 
@@ -159,7 +160,11 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
         if !(fx > 0.0 && fy > 0.0) {
             return Err(spec.error(
                 "intrinsics",
-                format_args!("focal lengths must be positive, got fx={fx}, fy={fy}"),
+                format_args!(
+                    "focal lengths must be positive, got fx={}, fy={}",
+                    number(fx),
+                    number(fy)
+                ),
             ));
         }
         return Ok(Projection::Pinhole {
@@ -170,10 +175,13 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
         });
     }
     if let Some(half) = spec.ortho {
-        if !above(half, 0.0) {
+        if !(above(half, 0.0) && half <= MAX_COORD) {
             return Err(spec.error(
                 "ortho",
-                format_args!("the half height must be positive, got {half}"),
+                format_args!(
+                    "the half height must be positive and at most {MAX_COORD:e}, got {}",
+                    number(half)
+                ),
             ));
         }
         let s = half / cy;
@@ -191,7 +199,10 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
     if !(fov > 0.0 && fov < 180.0) {
         return Err(spec.error(
             "fov",
-            format_args!("{fov} is not a vertical field of view in degrees (0 < fov < 180)"),
+            format_args!(
+                "{} is not a vertical field of view in degrees (0 < fov < 180)",
+                number(fov)
+            ),
         ));
     }
     let f = cy / (fov.to_radians() / 2.0).tan();

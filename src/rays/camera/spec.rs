@@ -11,6 +11,7 @@
 //! may also be written as the flag's text (`"1,2,3"`). Unknown keys are errors.
 
 use crate::Error;
+use crate::error::number;
 use glam::DVec3;
 use serde_json::Value;
 use std::path::Path;
@@ -245,9 +246,12 @@ pub fn parse_list<const N: usize>(s: &str) -> Result<[f64; N], String> {
 
 fn check_number(x: f64) -> Result<f64, String> {
     if !x.is_finite() {
-        Err(format!("{x} is not a finite number"))
+        Err(format!("{} is not a finite number", number(x)))
     } else if x.abs() > MAX_COORD {
-        Err(format!("{x} is too large (the limit is {MAX_COORD:e})"))
+        Err(format!(
+            "{} is too large (the limit is {MAX_COORD:e})",
+            number(x)
+        ))
     } else {
         Ok(x)
     }
