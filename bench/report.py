@@ -147,6 +147,18 @@ if sel("simd|avx2"):
              f"`RAYPICK_SIMD=scalar` forces the portable fallback): AVX2 {fmt(av, 2)} Mrays/s, "
              f"scalar {fmt(sc, 2)} Mrays/s, AVX2 / scalar {ratio(med(av), med(sc))}.\n")
 
+if sel("profile|tuned"):
+    L.append("Build profiles (same scenes and rays as above, closest, `--build high`): "
+             "`cargo build --release` is the quick default build, `--profile tuned` (fat LTO, "
+             "one codegen unit) the one every other row uses.\n")
+    L.append("| rays | tuned, Mrays/s | release, Mrays/s | release / tuned |")
+    L.append("|---|---|---|---|")
+    for case in sorted({r["case"] for r in sel("profile|tuned")}):
+        tu = [r["mrays_per_s"] for r in sel("profile|tuned") if r["case"] == case]
+        re_ = [r["mrays_per_s"] for r in sel("profile|release") if r["case"] == case]
+        L.append(f"| {case} | {fmt(tu, 2)} | {fmt(re_, 2)} | {ratio(med(re_), med(tu))} |")
+    L.append("")
+
 # ---- build
 L.append("## BVH build time\n")
 L.append("Seconds, lower is better. raypick: the binary build (raypick's binned SAH for "

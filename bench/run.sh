@@ -64,6 +64,9 @@ log "building (the tuned profile: fat LTO, one codegen unit)"
 (cd "$ROOT" && cargo build --profile tuned --quiet --bin raypick --example generate)
 R=$CARGO_TARGET_DIR/tuned/raypick
 G=$CARGO_TARGET_DIR/tuned/examples/generate
+log "building (the default release profile, for the profile comparison)"
+(cd "$ROOT" && cargo build --release --quiet --bin raypick)
+RR=$CARGO_TARGET_DIR/release/raypick
 
 PY=""
 if [ $EMBREE = 1 ]; then
@@ -129,6 +132,18 @@ for round in $(seq "$ROUNDS"); do
   for simd in avx2 scalar; do
     line=$(RAYPICK_SIMD=$simd "$R" bench "sphere$SPHERE_BIG.obj" --rays "cam_sphere$CAM.csv" --repeat "$REPEAT" -q | tail -n 1)
     emit "simd|$simd" "$line"
+  done
+done
+
+# ---- what the quick default release build costs in trace speed -----------------
+for round in $(seq "$ROUNDS"); do
+  for c in "sphere$SPHERE_BIG camera|sphere$SPHERE_BIG.obj|cam_sphere$CAM.csv" "soup random|soup$SOUP_N.obj|rnd_soup${SOUP_N}_$NRAND.csv"; do
+    IFS='|' read -r name mesh rays <<< "$c"
+    for prof in tuned release; do
+      bin=$R; [ $prof = release ] && bin=$RR
+      line=$("$bin" bench "$mesh" --rays "$rays" --build high --repeat "$REPEAT" -q | tail -n 1)
+      emit "profile|$prof" "$(python3 -c 'import json,sys; d=json.loads(sys.argv[1]); d["case"]=sys.argv[2]; print(json.dumps(d))' "$line" "$name")"
+    done
   done
 done
 
