@@ -246,19 +246,32 @@ fn regression_miss_records_carry_every_requested_field_as_null() {
     let sphere = fx.sphere();
     let rays = "ox,oy,oz,dx,dy,dz,id\n0,0,5,0,0,-1,a\n0,5,5,0,0,-1,b\n0,0,5,0,0,-1,\n";
     let records = jsonl(&ok_stdin(&["cast", s(&sphere)], rays));
-    let keys = |r: &serde_json::Value| -> Vec<String> {
-        r.as_object().unwrap().keys().cloned().collect()
-    };
+    let keys =
+        |r: &serde_json::Value| -> Vec<String> { r.as_object().unwrap().keys().cloned().collect() };
     assert_eq!(records[0]["hit"], true);
     assert_eq!(records[1]["hit"], false);
-    assert_eq!(keys(&records[1]), keys(&records[0]), "a miss has the hit's keys");
+    assert_eq!(
+        keys(&records[1]),
+        keys(&records[0]),
+        "a miss has the hit's keys"
+    );
     assert!(records[1]["t"].is_null() && records[1]["triangle"].is_null());
     assert!(records[1]["normal"].is_null());
     let asked = jsonl(&ok_stdin(&["cast", s(&sphere), "--fields", "t"], rays));
     assert_eq!(asked[1], serde_json::json!({"t": null}));
     let asked = jsonl(&ok_stdin(
-        &["cast", s(&sphere), "--fields", "ray,hit,t", "--query", "all"],
+        &[
+            "cast",
+            s(&sphere),
+            "--fields",
+            "ray,hit,t",
+            "--query",
+            "all",
+        ],
         "0,5,5,0,0,-1\n",
     ));
-    assert_eq!(asked[0], serde_json::json!({"ray": 0, "hit": false, "t": null}));
+    assert_eq!(
+        asked[0],
+        serde_json::json!({"ray": 0, "hit": false, "t": null})
+    );
 }
