@@ -1,15 +1,19 @@
 //! The scene: one flat list of world-space triangles with their provenance and
 //! per-vertex attribute streams.
 //!
-//! Loaders (`obj`, `gltf`) fill a [`SceneBuilder`]; everything downstream (the BVH,
+//! Loaders (`obj`, `gltf`, `ply`, `stl`, chosen by [`format::detect`]) fill a
+//! [`SceneBuilder`]; everything downstream (the BVH,
 //! the kernels, the surface evaluation, the sinks) reads a finished [`Scene`] and
 //! never sees a file format. Triangle ids are positions in [`Scene::triangles`], in
 //! load order, stable across runs. Triangles that can never be hit (zero area,
 //! non-finite vertices) stay in the list so ids do not shift, but are flagged
 //! degenerate and left out of the BVH.
 
+pub mod format;
 pub mod gltf;
 pub mod obj;
+pub mod ply;
+pub mod stl;
 
 use glam::Vec3;
 use std::path::Path;
@@ -341,23 +345,15 @@ impl Scene {
         &self.warnings
     }
 
-    /// Loads OBJ or glTF by extension (`.obj`, `.gltf`, `.glb`), or by sniffing.
+    /// Loads an OBJ, glTF/GLB, PLY or STL file, the format told by its content
+    /// and then its extension ([`format::detect`]); any other file is an error
+    /// naming it.
     pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, crate::Error> {
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        let builder = match ext.as_deref() {
-            Some("obj") => obj::load(path)?,
-            Some("gltf") | Some("glb") => gltf::load(path, options)?,
-            _ => {
-                let head = read_head(path)?;
-                if head.starts_with(b"glTF") || head.trim_ascii_start().starts_with(b"{") {
-                    gltf::load(path, options)?
-                } else {
-                    obj::load(path)?
-                }
-            }
+        let builder = match format::detect(path)? {
+            format::Format::Obj => obj::load(path)?,
+            format::Format::Gltf | format::Format::Glb => gltf::load(path, options)?,
+            format::Format::Ply => ply::load(path)?,
+            format::Format::Stl => stl::load(path, false)?,
         };
         builder.finish().map_err(|m| crate::Error::mesh(path, m))
     }
@@ -463,13 +459,4 @@ pub fn is_hittable(tri: &[Vec3; 3]) -> bool {
     }
     let n = (b - a).cross(c - a);
     n.is_finite() && n != Vec3::ZERO
-}
-
-fn read_head(path: &Path) -> Result<Vec<u8>, crate::Error> {
-    use std::io::Read;
-    let mut f = std::fs::File::open(path).map_err(|e| crate::Error::io(path, e))?;
-    let mut buf = vec![0u8; 64];
-    let n = f.read(&mut buf).map_err(|e| crate::Error::io(path, e))?;
-    buf.truncate(n);
-    Ok(buf)
 }
