@@ -782,13 +782,26 @@ fn scene_selection() {
     let f = fixture("gltf/MultipleScenes/glTF/MultipleScenes.gltf");
     // "scene": 1 (mesh 1, a square of 6 indices) is the default; scene 0 is the
     // triangle of mesh 0.
-    let zero = Scene::load(&f, &LoadOptions { scene: Some(0) }).unwrap();
+    let zero = Scene::load(
+        &f,
+        &LoadOptions {
+            scene: Some(0),
+            ..LoadOptions::default()
+        },
+    )
+    .unwrap();
     assert_eq!(zero.triangles().len(), 1);
     let one = Scene::load(&f, &LoadOptions::default()).unwrap();
     assert_eq!(one.triangles().len(), 2);
-    let e = Scene::load(&f, &LoadOptions { scene: Some(2) })
-        .unwrap_err()
-        .to_string();
+    let e = Scene::load(
+        &f,
+        &LoadOptions {
+            scene: Some(2),
+            ..LoadOptions::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("--scene 2"), "{e}");
 }
 

@@ -272,9 +272,15 @@ fn sizes_are_checked_before_allocating() {
     assert!(load_err(&p).contains("4294967295"));
     // --scene out of range names the flag
     let p = write(dir.path(), "empty.gltf", r#"{"asset":{"version":"2.0"}}"#);
-    let e = Scene::load(&p, &LoadOptions { scene: Some(3) })
-        .unwrap_err()
-        .to_string();
+    let e = Scene::load(
+        &p,
+        &LoadOptions {
+            scene: Some(3),
+            ..LoadOptions::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("--scene 3") && e.contains("no scenes"), "{e}");
 }
 

@@ -353,7 +353,7 @@ impl Scene {
             format::Format::Obj => obj::load(path)?,
             format::Format::Gltf | format::Format::Glb => gltf::load(path, options)?,
             format::Format::Ply => ply::load(path)?,
-            format::Format::Stl => stl::load(path, false)?,
+            format::Format::Stl => stl::load(path, options.weld)?,
         };
         builder.finish().map_err(|m| crate::Error::mesh(path, m))
     }
@@ -447,6 +447,9 @@ impl Scene {
 pub struct LoadOptions {
     /// glTF scene index (`--scene N`); None = the default scene.
     pub scene: Option<usize>,
+    /// STL: count bit-identical vertex positions once (`info`'s `vertices`);
+    /// by default every facet has three. Changes no triangle, id or hit.
+    pub weld: bool,
 }
 
 /// A triangle can be hit when its vertices are finite and it has non-zero area in
