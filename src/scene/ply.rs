@@ -842,23 +842,59 @@ const TEXCOORD_PAIRS: &[(&str, &str)] = &[
     ("texcoord_u", "texcoord_v"),
 ];
 
+/// A scalar property of `el` by name (any case), with its index and type.
+fn scalar_at(el: &Element, name: &str) -> Option<(usize, Scalar)> {
+    let i = el.property(name)?;
+    match el.properties[i].kind {
+        Kind::Scalar(t) => Some((i, t)),
+        Kind::List { .. } => None,
+    }
+}
+
+/// Vertex properties mapped to positions and attribute streams, as they are found.
+struct Plan {
+    slots: Vec<Slot>,
+    streams: Vec<Attribute>,
+}
+
+impl Plan {
+    /// Makes attribute `attr` of the scalar properties `names` when all of them are
+    /// there and none is taken; colours are scaled by their type.
+    fn group(
+        &mut self,
+        el: &Element,
+        names: &[&str],
+        attr: &str,
+        kind: AttributeKind,
+        colour: bool,
+    ) -> bool {
+        let found: Option<Vec<(usize, Scalar)>> = names.iter().map(|n| scalar_at(el, n)).collect();
+        let Some(found) = found else { return false };
+        if found.iter().any(|(i, _)| self.slots[*i] != Slot::Skip) {
+            return false;
+        }
+        let s = self.streams.len();
+        self.streams.push(Attribute::new(attr, kind, found.len()));
+        for (k, (i, t)) in found.into_iter().enumerate() {
+            let scale = if colour { t.colour_scale() } else { 1.0 };
+            self.slots[i] = Slot::Stream { s, k, scale };
+        }
+        true
+    }
+}
+
 /// Maps the vertex element's properties to positions and attribute streams.
 fn vertex_plan(
     el: &Element,
     warnings: &mut Vec<String>,
 ) -> Result<(Vec<Slot>, Vec<Attribute>), String> {
-    let mut slots = vec![Slot::Skip; el.properties.len()];
-    let mut streams: Vec<Attribute> = Vec::new();
-    let scalar_at = |name: &str| -> Option<(usize, Scalar)> {
-        let i = el.property(name)?;
-        match el.properties[i].kind {
-            Kind::Scalar(t) => Some((i, t)),
-            Kind::List { .. } => None,
-        }
+    let mut plan = Plan {
+        slots: vec![Slot::Skip; el.properties.len()],
+        streams: Vec::new(),
     };
     for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
-        match scalar_at(axis) {
-            Some((i, _)) => slots[i] = Slot::Position(k),
+        match scalar_at(el, axis) {
+            Some((i, _)) => plan.slots[i] = Slot::Position(k),
             None if el.count == 0 => {}
             None => {
                 return Err(format!(
@@ -868,59 +904,38 @@ fn vertex_plan(
             }
         }
     }
-    // A stream from a group of properties that must all be present.
-    let mut group =
-        |names: &[&str], attr: &str, kind: AttributeKind, slots: &mut Vec<Slot>, colour: bool| {
-            let found: Option<Vec<(usize, Scalar)>> = names.iter().map(|n| scalar_at(n)).collect();
-            let Some(found) = found else { return false };
-            if found.iter().any(|(i, _)| slots[*i] != Slot::Skip) {
-                return false;
-            }
-            let s = streams.len();
-            streams.push(Attribute::new(attr, kind, found.len()));
-            for (k, (i, t)) in found.into_iter().enumerate() {
-                let scale = if colour { t.colour_scale() } else { 1.0 };
-                slots[i] = Slot::Stream { s, k, scale };
-            }
-            true
-        };
-    group(
+    let generic = AttributeKind::Generic;
+    plan.group(
+        el,
         &["nx", "ny", "nz"],
         "normal",
         AttributeKind::Normal,
-        &mut slots,
         false,
     );
     for (a, b) in TEXCOORD_PAIRS {
-        if group(
-            &[a, b],
-            "texcoord_0",
-            AttributeKind::Generic,
-            &mut slots,
-            false,
-        ) {
+        if plan.group(el, &[a, b], "texcoord_0", generic, false) {
             break;
         }
     }
-    for prefix in ["", "diffuse_"] {
-        let names = ["red", "green", "blue", "alpha"].map(|c| format!("{prefix}{c}"));
-        let [r, g, b, a] = [0, 1, 2, 3].map(|i| names[i].as_str());
-        if group(
-            &[r, g, b, a],
-            "color_0",
-            AttributeKind::Generic,
-            &mut slots,
-            true,
-        ) || group(
-            &[r, g, b],
-            "color_0",
-            AttributeKind::Generic,
-            &mut slots,
-            true,
-        ) {
+    for [r, g, b, a] in [
+        ["red", "green", "blue", "alpha"],
+        [
+            "diffuse_red",
+            "diffuse_green",
+            "diffuse_blue",
+            "diffuse_alpha",
+        ],
+    ] {
+        if plan.group(el, &[r, g, b, a], "color_0", generic, true)
+            || plan.group(el, &[r, g, b], "color_0", generic, true)
+        {
             break;
         }
     }
+    let Plan {
+        mut slots,
+        mut streams,
+    } = plan;
     let mut lists = Vec::new();
     let mut used: Vec<String> = streams.iter().map(|a| a.name.clone()).collect();
     for (i, p) in el.properties.iter().enumerate() {
@@ -1179,12 +1194,10 @@ fn read_faces<V: Values>(v: &mut V, el: &Element, mesh: &mut Mesh) -> Result<(),
     for i in 0..el.count {
         v.start().map_err(|s| fail(v, el, i, s, At::Before))?;
         let before = mesh.corners.len();
-        let mut got = false;
         scratch.clear();
         for (prop, slot) in el.properties.iter().zip(&slots) {
             let r = match (prop.kind, *slot) {
-                (Kind::List { count, item }, FaceSlot::Indices) if !got => {
-                    got = true;
+                (Kind::List { count, item }, FaceSlot::Indices) => {
                     v.list_len(count, item).and_then(|n| {
                         for _ in 0..n {
                             let ix = v.int(item)?;
