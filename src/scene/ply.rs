@@ -1695,6 +1695,29 @@ mod tests {
     }
 
     #[test]
+    fn vertex_lists_are_skipped_and_faces_may_come_first() {
+        let text = b"ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int vertex_indices\n\
+            element vertex 3\nproperty float x\nproperty list uchar float weights\nproperty float y\n\
+            property float z\nproperty short label\nend_header\n3 0 1 2\n0 2 7 8 0 0 -3\n1 0 0 0 4\n\
+            0 1 1 1 0 5\n";
+        let s = ok(text);
+        assert_eq!(s.triangles, vec![[Vec3::ZERO, Vec3::X, Vec3::Y]]);
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("vertex list properties ignored: weights")),
+            "{:?}",
+            s.warnings
+        );
+        let label = &s.attributes[0];
+        assert_eq!(
+            (label.name.as_str(), label.values.as_slice()),
+            ("label", &[-3.0, 4.0, 5.0][..])
+        );
+        s.finish().unwrap();
+    }
+
+    #[test]
     fn magic_needs_a_line_break() {
         assert!(has_magic(b"ply\n"));
         assert!(has_magic(b"ply \r\n"));

@@ -530,6 +530,15 @@ fn trimesh_edge_cases_load_as_documented() {
     )
     .unwrap();
     assert_eq!(welded.tables().vertices, 8);
+    let welded = Scene::load(
+        &fixture("stl/trimesh/7_8ths_cube.stl"),
+        &LoadOptions {
+            weld: true,
+            ..LoadOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(welded.tables().vertices, 14);
 }
 
 #[test]
