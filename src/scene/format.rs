@@ -114,6 +114,11 @@ pub fn classify(head: &[u8], len: u64, ext: Option<&str>) -> Result<Format, Stri
         None => not_mesh("binary data of no known format"),
         Some(t) => {
             let line = first_statement(t, whole).unwrap_or_default();
+            if line.split_whitespace().next() == Some("newmtl") {
+                return Err(not_mesh(
+                    "an OBJ material library (MTL); give raypick the .obj file that uses it",
+                ));
+            }
             let line: String = line.chars().take(40).collect();
             not_mesh(&format!(
                 "text whose first line {line:?} is not an OBJ statement"
@@ -461,6 +466,7 @@ mod tests {
             (b"\x13\x37\0\xAA\xBB", None),
             (b"hello world\n", None),
             (b"1,2,3\n", Some("csv")),
+            (b"# materials\nnewmtl red\nKd 1 0 0\n", Some("mtl")),
         ] {
             let e = of(bytes, ext).unwrap_err();
             assert!(e.contains("not a mesh file") && e.contains(READS), "{e}");
