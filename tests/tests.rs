@@ -21,6 +21,8 @@
 //!   opt-in sweep of the shared assets (`RAYPICK_SHARED_ASSETS`, run with
 //!   `--ignored`).
 //! * [`gltf_invalid`]: bad and unusual glTF files fail clearly or load with a warning.
+//! * [`meshes_ply_stl`]: PLY and STL give the hits of the same OBJ; their edge cases,
+//!   hostile headers, and every format raypick refuses.
 //!
 //! Helpers (running the binary, fixtures, scratch directories, typed records,
 //! scenes, ray generators, reference intersections, EXR readers) live in
@@ -46,6 +48,8 @@ mod gltf;
 mod gltf_invalid;
 #[path = "tests/kernels.rs"]
 mod kernels;
+#[path = "tests/meshes_ply_stl.rs"]
+mod meshes_ply_stl;
 #[path = "tests/pick.rs"]
 mod pick;
 #[path = "tests/rays.rs"]
