@@ -125,7 +125,7 @@ impl EngineBuilder {
         self
     }
 
-    /// Loads `path` with this builder's load options (OBJ or glTF).
+    /// Loads `path` with this builder's load options (OBJ, glTF, PLY or STL).
     pub fn load_scene(&self, path: &Path) -> Result<Scene, Error> {
         Scene::load(path, &self.load)
     }

@@ -1,11 +1,11 @@
-//! raypick: mesh picking and ray casting, OBJ and glTF in, hits out.
+//! raypick: mesh picking and ray casting, OBJ, glTF, PLY and STL in, hits out.
 //!
 //! The library under the `raypick` command. Its layers depend one way, each on the
 //! ones listed before it:
 //!
 //! - [`intersect`]: ray-triangle kernels (watertight, and the seed method);
 //! - [`scene`]: a flat list of world-space triangles with provenance and
-//!   attributes, loaded from OBJ or glTF, or made from arrays;
+//!   attributes, loaded from OBJ, glTF, PLY or STL, or made from arrays;
 //! - [`bvh`]: the acceleration structure over a scene;
 //! - [`surface`]: a hit turned into everything a record holds;
 //! - [`query`]: the questions asked of rays (closest, any, all, count), answered

@@ -52,6 +52,24 @@ pub enum Format {
     Stl,
 }
 
+impl Format {
+    /// The format's name in messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Obj => "OBJ",
+            Format::Gltf => "glTF",
+            Format::Glb => "GLB",
+            Format::Ply => "PLY",
+            Format::Stl => "STL",
+        }
+    }
+
+    /// Whether the format has scenes to choose from (`--scene`).
+    pub fn has_scenes(self) -> bool {
+        matches!(self, Format::Gltf | Format::Glb)
+    }
+}
+
 /// Bytes of the file's start that detection looks at.
 const HEAD: usize = 64 * 1024;
 

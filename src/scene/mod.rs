@@ -353,7 +353,16 @@ impl Scene {
     /// and then its extension ([`format::detect`]); any other file is an error
     /// naming it.
     pub fn load(path: &Path, options: &LoadOptions) -> Result<Scene, crate::Error> {
-        let builder = match format::detect(path)? {
+        let format = format::detect(path)?;
+        if let (Some(n), false) = (options.scene, format.has_scenes()) {
+            return Err(crate::Error::usage(format!(
+                "--scene {n}: {} is {}, which has no scenes to choose from (--scene \
+                 chooses among a glTF file's scenes)",
+                path.display(),
+                format.name()
+            )));
+        }
+        let builder = match format {
             format::Format::Obj => obj::load(path)?,
             format::Format::Gltf | format::Format::Glb => gltf::load(path, options)?,
             format::Format::Ply => ply::load(path)?,

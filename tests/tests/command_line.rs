@@ -275,3 +275,13 @@ fn regression_miss_records_carry_every_requested_field_as_null() {
         serde_json::json!({"ray": 0, "hit": false, "t": null})
     );
 }
+
+#[test]
+fn scene_on_a_file_without_scenes_is_an_error() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let err = fails(&["info", s(&sphere), "--scene", "3"]);
+    assert!(err.contains("--scene 3") && err.contains("OBJ"), "{err}");
+    let multiple = fixture("gltf/MultipleScenes/glTF/MultipleScenes.gltf");
+    ok(&["info", s(&multiple), "--scene", "1"]);
+}
