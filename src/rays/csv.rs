@@ -1,14 +1,49 @@
-//! CSV rays: `ox,oy,oz,dx,dy,dz[,tmin,tmax][,id]`.
+//! CSV rays: `ox,oy,oz,dx,dy,dz[,tmin,tmax][,id]`, or the same columns separated
+//! by spaces or tabs (`ox oy oz dx dy dz`, as `numpy.savetxt` writes them).
 //!
-//! A header names the columns (any order, case-insensitive, extra columns ignored);
-//! without one, a line of 6 numbers is `ox..dz` and a line of 8 adds `tmin,tmax`.
-//! Whether the first data line is a header is decided by whether its cells are all
-//! numbers. `#` lines and blank lines are skipped but counted for line numbers.
-//! Quoted cells (RFC 4180, within one line) are understood, so ids may hold commas.
+//! The first line that is neither blank nor a comment decides the separator for the
+//! whole file: a comma if it has one, else runs of spaces and tabs. It is a header
+//! when most of its cells are names rather than numbers; a header names the columns
+//! (any order, case-insensitive, extra columns ignored). Without one, a line of 6
+//! numbers is `ox..dz` and a line of 8 adds `tmin,tmax`. `#` lines and blank lines
+//! are skipped but counted for line numbers. Quoted cells (RFC 4180, within one line)
+//! are understood, so ids may hold commas or spaces.
 
 use super::{InputRay, LineReader, RayDefaults, RayId, RaySource, make_ray, parse_number};
 use crate::Error;
 use rayon::prelude::*;
+
+/// How the cells of a line are separated; one file uses one separator, the one
+/// its first line that is neither blank nor a comment shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Separator {
+    /// Commas; cells are trimmed of surrounding whitespace and may be empty.
+    Comma,
+    /// Runs of spaces and tabs; leading and trailing ones are ignored, so no
+    /// cell is empty.
+    Whitespace,
+}
+
+impl Separator {
+    /// The separator of a file whose first line (not blank, not a comment) is
+    /// `line`: a comma if the line has one, else whitespace.
+    pub fn of(line: &str) -> Separator {
+        if line.contains(',') {
+            Separator::Comma
+        } else {
+            Separator::Whitespace
+        }
+    }
+}
+
+/// The bytes that separate cells in a [`Separator::Whitespace`] file.
+#[inline]
+fn is_blank(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\r' | b'\x0b' | b'\x0c')
+}
+
+/// Column names, in the order of the headerless layout.
+const NAMES: [&str; 8] = ["ox", "oy", "oz", "dx", "dy", "dz", "tmin", "tmax"];
 
 /// Column positions of the fields raypick reads.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,8 +53,10 @@ struct Columns {
     tmin: Option<usize>,
     tmax: Option<usize>,
     id: Option<usize>,
-    /// Minimum number of cells a line must have (None = exactly 6 or 8, headerless).
+    /// No header: a line has exactly 6 or 8 cells, and messages name columns by
+    /// number as well.
     headerless: bool,
+    sep: Separator,
 }
 
 pub struct CsvSource {
@@ -62,8 +99,12 @@ impl CsvSource {
             if t.is_empty() || t.starts_with('#') {
                 continue;
             }
-            let cells = split(t);
-            if cells.iter().all(|c| parse_number(c).is_some()) {
+            let sep = Separator::of(t);
+            let cells = split_cells(t, sep);
+            if is_header(&cells) {
+                let columns = header_columns(&cells, sep).map_err(|m| self.fatal(line, m))?;
+                self.columns = Some(columns);
+            } else {
                 self.columns = Some(Columns {
                     o: [0, 1, 2],
                     d: [3, 4, 5],
@@ -71,10 +112,9 @@ impl CsvSource {
                     tmax: Some(7),
                     id: None,
                     headerless: true,
+                    sep,
                 });
                 self.pending = Some((line, text));
-            } else {
-                self.columns = Some(header_columns(&cells).map_err(|m| self.fatal(line, m))?);
             }
             return Ok(());
         }
@@ -82,28 +122,164 @@ impl CsvSource {
     }
 }
 
-fn header_columns(cells: &[String]) -> Result<Columns, String> {
-    let find = |name: &str| {
-        cells
-            .iter()
-            .position(|c| c.trim().eq_ignore_ascii_case(name))
-    };
-    let need = |name: &str| {
-        find(name).ok_or_else(|| {
-            format!(
-                "the header has no {name:?} column (it needs ox,oy,oz,dx,dy,dz; found: {})",
-                cells.join(",")
-            )
-        })
-    };
+/// Whether a first line is a header: more of its cells are names (not numbers,
+/// not empty) than numbers. `1,2,x,0,0,1` is a ray with a typo, not a header.
+fn is_header(cells: &[String]) -> bool {
+    let numbers = cells.iter().filter(|c| number(c).is_some()).count();
+    let names = cells
+        .iter()
+        .filter(|c| !c.is_empty() && number(c).is_none())
+        .count();
+    names > numbers
+}
+
+/// Every column name raypick reads.
+const KNOWN: [&str; 9] = ["ox", "oy", "oz", "dx", "dy", "dz", "tmin", "tmax", "id"];
+
+fn header_columns(cells: &[String], sep: Separator) -> Result<Columns, String> {
+    let find = |name: &str| cells.iter().position(|c| c.eq_ignore_ascii_case(name));
+    let missing: Vec<&str> = NAMES[..6]
+        .iter()
+        .copied()
+        .filter(|n| find(n).is_none())
+        .collect();
+    if !missing.is_empty() {
+        return Err(header_error(cells, &missing));
+    }
+    let at = |name: &str| find(name).expect("checked above");
     Ok(Columns {
-        o: [need("ox")?, need("oy")?, need("oz")?],
-        d: [need("dx")?, need("dy")?, need("dz")?],
+        o: [at("ox"), at("oy"), at("oz")],
+        d: [at("dx"), at("dy"), at("dz")],
         tmin: find("tmin"),
         tmax: find("tmax"),
         id: find("id"),
         headerless: false,
+        sep,
     })
+}
+
+/// `the header has no "oz" (did you mean "o_z"?) or "dz" column; found: ...`.
+fn header_error(cells: &[String], missing: &[&str]) -> String {
+    let meant = suggestions(missing, cells);
+    let named: Vec<String> = missing
+        .iter()
+        .zip(&meant)
+        .map(|(n, m)| match m {
+            Some(c) => format!("{n:?} (did you mean {}?)", shown(c)),
+            None => format!("{n:?}"),
+        })
+        .collect();
+    let list = match named.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    const SHOWN: usize = 12;
+    let mut found: Vec<String> = cells.iter().take(SHOWN).map(|c| shown(c)).collect();
+    if cells.len() > SHOWN {
+        found.push(format!("... ({} cells)", cells.len()));
+    }
+    let json = if cells.first().is_some_and(|c| c.starts_with(['{', '['])) {
+        " (this looks like JSON: --input-format jsonl or json reads it)"
+    } else {
+        ""
+    };
+    format!(
+        "the header has no {list} column; found: {}; a header needs ox, oy, oz, dx, dy, dz \
+         and may have tmin, tmax, id{json}",
+        found.join(", ")
+    )
+}
+
+/// The header cells the user probably meant for the `missing` columns, one each
+/// at most, closest first: the same name written with other punctuation (`o_x`,
+/// `O.X`) or spelt out (`origin_x`, `dir_x`), else one edit away (`oxx`, `xo`,
+/// `x`). Cells that are themselves column names are not suggested.
+fn suggestions<'a>(missing: &[&str], cells: &'a [String]) -> Vec<Option<&'a str>> {
+    let mut pairs: Vec<(usize, usize, usize)> = Vec::new();
+    for (m, name) in missing.iter().enumerate() {
+        let (start, axis) = name.split_at(1);
+        let word = if start == "o" { "origin" } else { "direction" };
+        for (k, c) in cells.iter().enumerate() {
+            if KNOWN.iter().any(|n| c.eq_ignore_ascii_case(n)) {
+                continue;
+            }
+            let norm: String = c
+                .chars()
+                .filter(char::is_ascii_alphanumeric)
+                .map(|ch| ch.to_ascii_lowercase())
+                .collect();
+            let spelt = norm
+                .strip_suffix(axis)
+                .is_some_and(|w| !w.is_empty() && word.starts_with(w));
+            let d = if norm == *name || spelt {
+                0
+            } else {
+                distance(&norm, name).min(distance(&c.to_lowercase(), name))
+            };
+            if d <= 1 {
+                pairs.push((d, m, k));
+            }
+        }
+    }
+    pairs.sort();
+    let mut meant = vec![None; missing.len()];
+    let mut used = vec![false; cells.len()];
+    for (_, m, k) in pairs {
+        if meant[m].is_none() && !used[k] {
+            meant[m] = Some(cells[k].as_str());
+            used[k] = true;
+        }
+    }
+    meant
+}
+
+/// Edit distance with adjacent transpositions (optimal string alignment).
+fn distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for j in 0..=b.len() {
+        d[0][j] = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            let mut v = (d[i - 1][j] + 1)
+                .min(d[i][j - 1] + 1)
+                .min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                v = v.min(d[i - 2][j - 2] + 1);
+            }
+            d[i][j] = v;
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+/// A cell as a message quotes it: `"x"`, cut short when long.
+fn shown(cell: &str) -> String {
+    const MAX: usize = 40;
+    match cell.char_indices().nth(MAX) {
+        Some((i, _)) => format!("{:?}...", &cell[..i]),
+        None => format!("{cell:?}"),
+    }
+}
+
+/// Why a line has the wrong number of cells, when it seems to use the other
+/// separator than the file's first line.
+fn separator_hint(text: &str, sep: Separator) -> &'static str {
+    match sep {
+        Separator::Comma if !text.contains(',') && text.bytes().any(is_blank) => {
+            " (cells in this file are separated by commas, as on its first line)"
+        }
+        Separator::Whitespace if text.contains(',') => {
+            " (cells in this file are separated by spaces or tabs, as on its first line)"
+        }
+        _ => "",
+    }
 }
 
 impl RaySource for CsvSource {
@@ -176,6 +352,37 @@ pub(super) fn trimmed(text: &[u8], start: usize) -> (usize, usize) {
     (a, a + t.trim_ascii_end().len())
 }
 
+/// Cells of a line: up to 16 in place, more on the heap.
+struct Cells<'a> {
+    inline: [&'a str; 16],
+    n: usize,
+    heap: Vec<&'a str>,
+}
+
+impl<'a> Cells<'a> {
+    #[inline]
+    fn push(&mut self, c: &'a str) {
+        if self.n < self.inline.len() {
+            self.inline[self.n] = c;
+        } else {
+            if self.heap.is_empty() {
+                self.heap.extend_from_slice(&self.inline);
+            }
+            self.heap.push(c);
+        }
+        self.n += 1;
+    }
+
+    #[inline]
+    fn as_slice(&self) -> &[&'a str] {
+        if self.heap.is_empty() {
+            &self.inline[..self.n]
+        } else {
+            &self.heap
+        }
+    }
+}
+
 fn parse_line(
     index: u64,
     line: u64,
@@ -183,43 +390,56 @@ fn parse_line(
     cols: &Columns,
     defaults: &RayDefaults,
 ) -> InputRay {
-    // Lines without quotes (nearly all) split on commas in place; the cells are the
-    // same as `split` gives (trimmed), without an allocation per cell.
+    // Lines without quotes (nearly all) are split in place; the cells are the same
+    // as `split_cells` gives, without an allocation per cell.
     let owned;
-    let mut inline: [&str; 16] = [""; 16];
-    let mut heap: Vec<&str> = Vec::new();
-    let cells: &[&str] = if text.contains('"') {
-        owned = split(text);
-        heap.extend(owned.iter().map(String::as_str));
-        &heap
-    } else {
-        let mut n = 0;
-        let mut a = 0;
-        let bytes = text.as_bytes();
-        for i in 0..=bytes.len() {
-            if i < bytes.len() && bytes[i] != b',' {
-                continue;
-            }
-            let c = trim(&text[a..i]);
-            a = i + 1;
-            if n < inline.len() {
-                inline[n] = c;
-            } else {
-                if heap.is_empty() {
-                    heap.extend_from_slice(&inline);
-                }
-                heap.push(c);
-            }
-            n += 1;
-        }
-        if heap.is_empty() { &inline[..n] } else { &heap }
+    let mut cells = Cells {
+        inline: [""; 16],
+        n: 0,
+        heap: Vec::new(),
     };
+    if text.contains('"') {
+        owned = split_cells(text, cols.sep);
+        cells.heap.extend(owned.iter().map(String::as_str));
+        cells.n = cells.heap.len();
+    } else {
+        let bytes = text.as_bytes();
+        match cols.sep {
+            Separator::Comma => {
+                let mut a = 0;
+                for i in 0..=bytes.len() {
+                    if i < bytes.len() && bytes[i] != b',' {
+                        continue;
+                    }
+                    cells.push(trim(&text[a..i]));
+                    a = i + 1;
+                }
+            }
+            Separator::Whitespace => {
+                let mut i = 0;
+                while i < bytes.len() {
+                    if is_blank(bytes[i]) {
+                        i += 1;
+                        continue;
+                    }
+                    let a = i;
+                    while i < bytes.len() && !is_blank(bytes[i]) {
+                        i += 1;
+                    }
+                    cells.push(&text[a..i]);
+                }
+            }
+        }
+    }
+    let cells = cells.as_slice();
     let mut id = None;
     let ray = (|| {
         if cols.headerless && cells.len() != 6 && cells.len() != 8 {
             return Err(format!(
-                "expected 6 numbers (ox,oy,oz,dx,dy,dz) or 8 (with tmin,tmax), found {} cells",
-                cells.len()
+                "expected 6 numbers (ox,oy,oz,dx,dy,dz) or 8 (with tmin,tmax), found {} cell{}{}",
+                cells.len(),
+                if cells.len() == 1 { "" } else { "s" },
+                separator_hint(text, cols.sep)
             ));
         }
         if let Some(i) = cols.id {
@@ -228,26 +448,47 @@ fn parse_line(
                 .filter(|c| !c.is_empty())
                 .map(|c| RayId::from_text(c));
         }
-        let names = ["ox", "oy", "oz", "dx", "dy", "dz"];
-        let mut v = [0f64; 6];
-        for (k, col) in cols.o.iter().chain(&cols.d).enumerate() {
-            let cell = cells
-                .get(*col)
-                .ok_or_else(|| format!("missing {} (column {})", names[k], col + 1))?;
-            v[k] =
-                number(cell).ok_or_else(|| format!("{} is not a number: {:?}", names[k], cell))?;
-        }
-        let opt = |col: Option<usize>, name: &str| -> Result<Option<f64>, String> {
-            match col.and_then(|c| cells.get(c)) {
-                None => Ok(None),
-                Some(c) if c.trim().is_empty() => Ok(None),
-                Some(c) => number(c)
-                    .map(Some)
-                    .ok_or_else(|| format!("{name} is not a number: {c:?}")),
+        // A header names the column; without one, its number does.
+        let not_a_number = |k: usize, col: usize, cell: &str| {
+            if cols.headerless {
+                format!(
+                    "{} (column {}) is not a number: {}",
+                    NAMES[k],
+                    col + 1,
+                    shown(cell)
+                )
+            } else {
+                format!("{} is not a number: {}", NAMES[k], shown(cell))
             }
         };
-        let tmin = opt(cols.tmin, "tmin")?;
-        let tmax = opt(cols.tmax, "tmax")?;
+        // A line too short for the header is that, not a typo in its first cell.
+        let required = cols.o.iter().chain(&cols.d);
+        if let Some((k, col)) = required
+            .clone()
+            .enumerate()
+            .find(|(_, c)| **c >= cells.len())
+        {
+            return Err(format!(
+                "missing {} (column {}){}",
+                NAMES[k],
+                col + 1,
+                separator_hint(text, cols.sep)
+            ));
+        }
+        let mut v = [0f64; 6];
+        for (k, col) in required.enumerate() {
+            let cell = cells[*col];
+            v[k] = number(cell).ok_or_else(|| not_a_number(k, *col, cell))?;
+        }
+        let opt = |col: Option<usize>, k: usize| -> Result<Option<f64>, String> {
+            match col.and_then(|c| cells.get(c).map(|cell| (c, cell))) {
+                None => Ok(None),
+                Some((_, c)) if c.trim().is_empty() => Ok(None),
+                Some((col, c)) => number(c).map(Some).ok_or_else(|| not_a_number(k, col, c)),
+            }
+        };
+        let tmin = opt(cols.tmin, 6)?;
+        let tmax = opt(cols.tmax, 7)?;
         make_ray([v[0], v[1], v[2]], [v[3], v[4], v[5]], tmin, tmax, defaults)
     })();
     InputRay {
@@ -332,10 +573,19 @@ fn plain_decimal(s: &str) -> Option<f64> {
     Some(if negative { -x } else { x })
 }
 
-/// Splits one CSV line into cells, honouring double quotes.
+/// Splits one comma-separated line into cells, honouring double quotes.
 pub fn split(line: &str) -> Vec<String> {
+    split_cells(line, Separator::Comma)
+}
+
+/// Splits one line into cells, honouring double quotes (`"a,b"`, `"a b"`, `"x""y"`):
+/// comma-separated cells are trimmed; with [`Separator::Whitespace`] any run of
+/// spaces and tabs outside quotes ends a cell.
+pub fn split_cells(line: &str, sep: Separator) -> Vec<String> {
     let mut cells = Vec::new();
     let mut cell = String::new();
+    // Whether the cell holds anything (a quoted "" is an empty cell that counts).
+    let mut started = false;
     let mut chars = line.chars().peekable();
     let mut quoted = false;
     while let Some(c) = chars.next() {
@@ -343,6 +593,7 @@ pub fn split(line: &str) -> Vec<String> {
             ('"', false) if cell.trim().is_empty() => {
                 cell.clear();
                 quoted = true;
+                started = true;
             }
             ('"', true) => {
                 if chars.peek() == Some(&'"') {
@@ -352,11 +603,26 @@ pub fn split(line: &str) -> Vec<String> {
                     quoted = false;
                 }
             }
-            (',', false) => cells.push(std::mem::take(&mut cell).trim().to_string()),
-            (c, _) => cell.push(c),
+            (',', false) if sep == Separator::Comma => {
+                cells.push(std::mem::take(&mut cell).trim().to_string())
+            }
+            (c, false) if sep == Separator::Whitespace && c.is_ascii() && is_blank(c as u8) => {
+                if started || !cell.is_empty() {
+                    cells.push(std::mem::take(&mut cell));
+                }
+                started = false;
+            }
+            (c, _) => {
+                cell.push(c);
+                started = true;
+            }
         }
     }
-    cells.push(cell.trim().to_string());
+    match sep {
+        Separator::Comma => cells.push(cell.trim().to_string()),
+        Separator::Whitespace if started || !cell.is_empty() => cells.push(cell),
+        Separator::Whitespace => {}
+    }
     cells
 }
 
@@ -383,6 +649,7 @@ mod tests {
             tmax: Some(7),
             id: Some(20),
             headerless: false,
+            sep: Separator::Comma,
         };
         let plain = "1, 2 ,3,0,0,-1,0.5,INF,a,b,c,d,e,f,g,h,i,j,k,l,id7";
         let quoted = "\"1\", 2 ,3,0,0,-1,0.5,INF,a,b,c,d,e,f,g,h,i,j,k,l,\"id7\"";
@@ -508,11 +775,166 @@ mod tests {
             .split(',')
             .map(String::from)
             .collect();
-        let c = header_columns(&cells).unwrap();
+        let c = header_columns(&cells, Separator::Comma).unwrap();
         assert_eq!(c.o, [6, 5, 4]);
         assert_eq!(c.d, [3, 2, 1]);
         assert_eq!(c.id, Some(0));
         let bad: Vec<String> = vec!["ox".into(), "oy".into()];
-        assert!(header_columns(&bad).unwrap_err().contains("\"oz\""));
+        assert!(
+            header_columns(&bad, Separator::Comma)
+                .unwrap_err()
+                .contains("\"oz\"")
+        );
+    }
+
+    #[test]
+    fn the_first_line_decides_the_separator() {
+        assert_eq!(Separator::of("ox,oy,oz,dx,dy,dz"), Separator::Comma);
+        assert_eq!(Separator::of("1, 2, 3, 0, 0, 1"), Separator::Comma);
+        assert_eq!(Separator::of("ox oy oz dx dy dz"), Separator::Whitespace);
+        assert_eq!(Separator::of("1\t2\t3\t0\t0\t1"), Separator::Whitespace);
+        assert_eq!(Separator::of("1.0e+00  2 3 0 0 1"), Separator::Whitespace);
+        assert_eq!(Separator::of("ox"), Separator::Whitespace);
+    }
+
+    #[test]
+    fn whitespace_splits_on_runs_and_keeps_quotes() {
+        let ws = Separator::Whitespace;
+        assert_eq!(split_cells("1  2\t\t3 \t 4", ws), vec!["1", "2", "3", "4"]);
+        assert_eq!(
+            split_cells("a \"b c\" \"\" \"x\"\"y\"", ws),
+            vec!["a", "b c", "", "x\"y"]
+        );
+        assert_eq!(split_cells("", ws), Vec::<String>::new());
+        assert_eq!(split_cells("1,2", ws), vec!["1,2"]);
+        assert_eq!(split_cells("1 2", Separator::Comma), vec!["1 2"]);
+        assert_eq!(split("a, b"), split_cells("a, b", Separator::Comma));
+    }
+
+    #[test]
+    fn fast_and_quoted_whitespace_splits_parse_alike() {
+        let d = RayDefaults::default();
+        let cols = |headerless: bool, sep| Columns {
+            o: [0, 1, 2],
+            d: [3, 4, 5],
+            tmin: Some(6),
+            tmax: Some(7),
+            id: (!headerless).then_some(8),
+            headerless,
+            sep,
+        };
+        let comma = parse_line(
+            0,
+            1,
+            "1,2,3,0,0,-1,0.5,inf,a",
+            &cols(false, Separator::Comma),
+            &d,
+        );
+        let ws = Separator::Whitespace;
+        for line in [
+            "1 2 3 0 0 -1 0.5 inf a",
+            "1\t2\t3\t0\t0\t-1\t0.5\tinf\ta",
+            "1   2 \t 3  0 0 -1 0.5 inf    \"a\"",
+            "1.000000000000000000e+00 2.000000000000000000e+00 3.000000000000000000e+00 \
+             0.000000000000000000e+00 0.000000000000000000e+00 -1.000000000000000000e+00 \
+             5.000000000000000000e-01 inf a",
+        ] {
+            assert_eq!(
+                parse_line(0, 1, line, &cols(false, ws), &d),
+                comma,
+                "{line:?}"
+            );
+        }
+        let r = parse_line(0, 1, "1 2 3 0 0", &cols(true, ws), &d)
+            .ray
+            .unwrap_err();
+        assert!(r.contains("found 5 cells"), "{r}");
+        let r = parse_line(0, 1, "1,2,3,0,0,1", &cols(true, ws), &d)
+            .ray
+            .unwrap_err();
+        assert!(
+            r.contains("found 1 cell (cells in this file are separated by spaces"),
+            "{r}"
+        );
+        let r = parse_line(0, 1, "1 2 3 0 0 1", &cols(true, Separator::Comma), &d)
+            .ray
+            .unwrap_err();
+        assert!(r.contains("separated by commas"), "{r}");
+    }
+
+    #[test]
+    fn a_first_line_of_mostly_numbers_is_data() {
+        let cells = |s: &str| split_cells(s, Separator::of(s));
+        assert!(is_header(&cells("ox,oy,oz,dx,dy,dz")));
+        assert!(is_header(&cells("ox oy oz dx dy dz tmin tmax id")));
+        assert!(is_header(&cells("id,ox,oy,oz,dx,dy,dz,2024")));
+        assert!(!is_header(&cells("1,2,x,0,0,1")));
+        assert!(!is_header(&cells("1 2 3 0 0 1")));
+        assert!(!is_header(&cells("1,2,3,,,")));
+        assert!(!is_header(&cells("inf,0,0,-1,0,NaN")));
+        // Headerless data errors name the column by its number too.
+        let d = RayDefaults::default();
+        let cols = Columns {
+            o: [0, 1, 2],
+            d: [3, 4, 5],
+            tmin: Some(6),
+            tmax: Some(7),
+            id: None,
+            headerless: true,
+            sep: Separator::Comma,
+        };
+        let e = parse_line(0, 1, "1,2,x,0,0,1", &cols, &d).ray.unwrap_err();
+        assert_eq!(e, "oz (column 3) is not a number: \"x\"");
+        let e = parse_line(0, 1, "1,2,3,0,0,1,0,far", &cols, &d)
+            .ray
+            .unwrap_err();
+        assert_eq!(e, "tmax (column 8) is not a number: \"far\"");
+        let long = format!("0,0,{},0,0,1", "y".repeat(100));
+        let e = parse_line(0, 1, &long, &cols, &d).ray.unwrap_err();
+        assert!(e.len() < 100 && e.ends_with("yyy\"..."), "{e}");
+    }
+
+    #[test]
+    fn a_wrong_header_lists_what_is_missing_and_suggests_near_misses() {
+        let err = |s: &str| {
+            let cells = split_cells(s, Separator::of(s));
+            header_columns(&cells, Separator::of(s)).unwrap_err()
+        };
+        let e = err("ox,oy,o_z,dx,dy,dzz,id");
+        assert!(
+            e.starts_with(
+                "the header has no \"oz\" (did you mean \"o_z\"?) or \"dz\" (did you mean \
+                 \"dzz\"?) column; found: \"ox\", \"oy\", \"o_z\", \"dx\", \"dy\", \"dzz\", \"id\"; \
+                 a header needs ox, oy, oz, dx, dy, dz"
+            ),
+            "{e}"
+        );
+        let e = err("origin_x origin_y origin_z dir_x dir_y dir_z");
+        assert!(e.contains("\"ox\" (did you mean \"origin_x\"?)"), "{e}");
+        assert!(e.contains("\"dz\" (did you mean \"dir_z\"?)"), "{e}");
+        let e = err("OX,OY,OZ,xd,DY,DZ");
+        assert!(e.contains("no \"dx\" (did you mean \"xd\"?) column"), "{e}");
+        // Far from any name: no guess; known names are never suggested.
+        let e = err("ox,oy,oz,dx,dy,tmin,weight");
+        assert!(e.starts_with("the header has no \"dz\" column;"), "{e}");
+        let e = err("{\"origin\":[0,0,0],\"direction\":[0,0,1]}");
+        assert!(e.contains("this looks like JSON"), "{e}");
+        let many = (0..30)
+            .map(|i| format!("c{i}"))
+            .collect::<Vec<_>>()
+            .join(",");
+        assert!(err(&many).contains("... (30 cells)"));
+        // Names are case-insensitive and cells trimmed.
+        let cells = split_cells(" OX , oy,Oz,dX,dy ,DZ ", Separator::Comma);
+        assert!(header_columns(&cells, Separator::Comma).is_ok());
+    }
+
+    #[test]
+    fn edit_distance() {
+        assert_eq!(distance("ox", "ox"), 0);
+        assert_eq!(distance("xo", "ox"), 1);
+        assert_eq!(distance("o_x", "ox"), 1);
+        assert_eq!(distance("", "ox"), 2);
+        assert_eq!(distance("tmax", "tmin"), 2);
     }
 }

@@ -6,6 +6,10 @@
 //! (tracking strings and nesting) so memory holds one chunk, not the file. `tmin` and
 //! `tmax` may be numbers, null (the default), or the strings "inf" / "-inf". `id` may
 //! be any JSON scalar and is echoed back verbatim. Unknown fields are ignored.
+//!
+//! Messages speak of JSON and of these fields, never of the Rust types that read
+//! them: a good line takes the fast typed path, and a bad one is looked at again
+//! as plain JSON to say what is wrong with it.
 
 use super::{
     InputRay, LineReader, MAX_LINE, RayDefaults, RayId, RaySource, make_ray, parse_number,
@@ -13,6 +17,7 @@ use super::{
 use crate::Error;
 use rayon::prelude::*;
 use serde::Deserialize;
+use serde_json::Value;
 use serde_json::value::RawValue;
 
 #[derive(Deserialize)]
@@ -27,6 +32,13 @@ struct JsonRay<'a> {
     id: Option<&'a RawValue>,
 }
 
+/// Just the id of an object whose other fields are wrong.
+#[derive(Deserialize)]
+struct IdOnly<'a> {
+    #[serde(default, borrow)]
+    id: Option<&'a RawValue>,
+}
+
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum Bound {
@@ -34,36 +46,84 @@ enum Bound {
     Text(String),
 }
 
+/// The fields of a ray object.
+const FIELDS: [&str; 5] = ["origin", "direction", "tmin", "tmax", "id"];
+
 impl Bound {
     fn value(&self, name: &str) -> Result<f64, String> {
         match self {
             Bound::Number(x) => Ok(*x),
-            Bound::Text(s) => parse_number(s)
-                .filter(|x| !x.is_nan())
-                .ok_or_else(|| format!("{name} is not a number: {s:?}")),
+            Bound::Text(s) => text_bound(name, s),
         }
     }
 }
 
+/// A `tmin` / `tmax` given as a string: `"inf"`, `"-inf"`, or a number in quotes.
+fn text_bound(name: &str, s: &str) -> Result<f64, String> {
+    parse_number(s)
+        .filter(|x| !x.is_nan())
+        .ok_or_else(|| bound_error(name, &Value::String(s.to_string())))
+}
+
+fn bound_error(name: &str, got: &Value) -> String {
+    format!(
+        "{name:?} must be a number, null, \"inf\" or \"-inf\", got {}",
+        what(got)
+    )
+}
+
+fn scalar_id(raw: &RawValue) -> bool {
+    !raw.get().starts_with(['{', '['])
+}
+
 /// Parses one JSON object into a ray; `id` is extracted even when the ray is bad.
-fn parse_object(index: u64, line: u64, text: &str, defaults: &RayDefaults) -> InputRay {
+/// `column` is the 1-based column of the text's first byte on `line`: a JSON syntax
+/// error is reported at its own line and column.
+fn parse_object(
+    index: u64,
+    line: u64,
+    column: u64,
+    text: &str,
+    defaults: &RayDefaults,
+) -> InputRay {
     let mut id = None;
+    let mut line = line;
     let ray = match serde_json::from_str::<JsonRay>(text) {
         Ok(r) => (|| {
             if let Some(raw) = r.id {
-                let s = raw.get();
-                if s.starts_with('{') || s.starts_with('[') {
-                    return Err(
-                        "id must be a JSON scalar (string, number, boolean or null)".to_string()
-                    );
+                if !scalar_id(raw) {
+                    return Err(id_error(raw.get()));
                 }
-                id = Some(RayId(s.into()));
+                id = Some(RayId(raw.get().into()));
             }
             let tmin = r.tmin.as_ref().map(|b| b.value("tmin")).transpose()?;
             let tmax = r.tmax.as_ref().map(|b| b.value("tmax")).transpose()?;
             make_ray(r.origin, r.direction, tmin, tmax, defaults)
         })(),
-        Err(e) => Err(describe(&e)),
+        Err(_) if text.is_empty() => {
+            Err("an empty array element (one comma too many?)".to_string())
+        }
+        // The typed reader's errors can mislead (it calls a fourth number in
+        // "origin" trailing characters): plain JSON tells bad syntax from a valid
+        // value that is not a ray.
+        Err(typed) => match serde_json::from_str::<Value>(text) {
+            Err(e) => {
+                let (l, c) = match e.line() {
+                    0 | 1 => (line, column + e.column().max(1) as u64 - 1),
+                    n => (line + n as u64 - 1, e.column() as u64),
+                };
+                line = l;
+                Err(syntax_error(&e, c))
+            }
+            Ok(v) => {
+                id = serde_json::from_str::<IdOnly>(text)
+                    .ok()
+                    .and_then(|o| o.id)
+                    .filter(|raw| scalar_id(raw))
+                    .map(|raw| RayId(raw.get().into()));
+                Err(data_error(&v, &typed))
+            }
+        },
     };
     InputRay {
         index,
@@ -74,14 +134,157 @@ fn parse_object(index: u64, line: u64, text: &str, defaults: &RayDefaults) -> In
     }
 }
 
-/// serde_json's message without its "at line 1" (the caller names the line).
-fn describe(e: &serde_json::Error) -> String {
-    let s = e.to_string();
-    let msg = match s.find(" at line ") {
-        Some(i) => format!("{} (column {})", &s[..i], e.column()),
-        None => s,
+fn id_error(raw: &str) -> String {
+    let kind = if raw.starts_with('{') {
+        "an object"
+    } else {
+        "an array"
     };
-    format!("not a valid ray object: {msg}")
+    format!("\"id\" must be a string, a number, true, false or null, got {kind}")
+}
+
+/// serde_json's message without its position and with its words made the user's.
+fn bare_message(e: &serde_json::Error) -> String {
+    let s = e.to_string();
+    match s.find(" at line ") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}
+
+/// `not valid JSON: expected "," or "}" after a field (column 23)`.
+fn syntax_error(e: &serde_json::Error, column: u64) -> String {
+    let s = bare_message(e);
+    let what = match s.as_str() {
+        "EOF while parsing a list" => "an array is not closed with ]",
+        "EOF while parsing an object" => "an object is not closed with }",
+        "EOF while parsing a string" => "a string is not closed with \"",
+        "EOF while parsing a value" => "a value is missing at the end",
+        "expected `:`" => "expected \":\" after a field name",
+        "expected `,` or `]`" => "expected \",\" or \"]\" after an array element",
+        "expected `,` or `}`" => "expected \",\" or \"}\" after a field",
+        "expected ident" => "expected true, false or null",
+        "expected value" => {
+            "expected a value (a number, string, array, object, true, false or null)"
+        }
+        "expected `\"`" => "expected a field name in double quotes",
+        "trailing characters" => "unexpected text after the value",
+        "trailing comma" => "a comma before ] or } (JSON allows no trailing comma)",
+        "key must be a string" => "field names must be strings in double quotes",
+        "number out of range" => "a number is too large",
+        "recursion limit exceeded" => "nested too deeply",
+        other => {
+            return format!(
+                "not valid JSON: {} (column {column})",
+                other.replace('`', "\"")
+            );
+        }
+    };
+    format!("not valid JSON: {what} (column {column})")
+}
+
+/// What is wrong with `v`, valid JSON that the typed reader refused with `e`.
+fn data_error(v: &Value, e: &serde_json::Error) -> String {
+    let s = bare_message(e);
+    // Plain JSON keeps the last of two equal keys, so this one comes from serde.
+    if let Some(name) = s
+        .strip_prefix("duplicate field `")
+        .and_then(|r| r.strip_suffix('`'))
+    {
+        return format!("the field {name:?} is given twice");
+    }
+    diagnose(v).unwrap_or_else(|| "not a valid ray object".to_string())
+}
+
+/// The first thing wrong with `v` as a ray object, in the order of [`FIELDS`]; None
+/// when nothing is.
+fn diagnose(v: &Value) -> Option<String> {
+    let Value::Object(m) = v else {
+        return Some(format!(
+            "expected a ray object such as {{\"origin\":[0,0,0],\"direction\":[0,0,1]}}, got {}",
+            what(v)
+        ));
+    };
+    for name in ["origin", "direction"] {
+        match m.get(name) {
+            Some(Value::Array(a)) if a.len() == 3 && a.iter().all(Value::is_number) => {}
+            Some(x) => {
+                return Some(format!(
+                    "{name:?} must be an array of 3 numbers, got {}",
+                    what(x)
+                ));
+            }
+            None => {}
+        }
+    }
+    for name in ["tmin", "tmax"] {
+        match m.get(name) {
+            None | Some(Value::Null | Value::Number(_)) => {}
+            Some(Value::String(s)) => {
+                if let Err(message) = text_bound(name, s) {
+                    return Some(message);
+                }
+            }
+            Some(x) => return Some(bound_error(name, x)),
+        }
+    }
+    match m.get("id") {
+        Some(Value::Object(_)) => return Some(id_error("{")),
+        Some(Value::Array(_)) => return Some(id_error("[")),
+        _ => {}
+    }
+    let missing: Vec<String> = ["origin", "direction"]
+        .iter()
+        .filter(|n| !m.contains_key(**n))
+        .map(|n| format!("{n:?}"))
+        .collect();
+    if missing.is_empty() {
+        return None;
+    }
+    let mut message = match &missing[..] {
+        [one] => format!("missing field {one}"),
+        _ => format!("missing fields {}", missing.join(" and ")),
+    };
+    let unknown: Vec<String> = m
+        .keys()
+        .filter(|k| !FIELDS.contains(&k.as_str()))
+        .take(8)
+        .map(|k| format!("{k:?}"))
+        .collect();
+    if !unknown.is_empty() {
+        message += &format!(
+            "; unknown field{} {} (fields: {})",
+            if unknown.len() == 1 { "" } else { "s" },
+            unknown.join(", "),
+            FIELDS.join(", ")
+        );
+    }
+    Some(message)
+}
+
+/// A JSON value as a message names it: `null`, `true`, `a number (5)`,
+/// `a string ("a")`, `[0,0]` (short arrays as they are), `an array of 7 values`,
+/// `an object`.
+fn what(v: &Value) -> String {
+    const MAX: usize = 40;
+    match v {
+        Value::Null => "null".to_string(),
+        Value::Bool(b) => b.to_string(),
+        Value::Number(n) => format!("a number ({n})"),
+        Value::String(s) => match s.char_indices().nth(MAX) {
+            Some((i, _)) => format!("a string ({:?}...)", &s[..i]),
+            None => format!("a string ({s:?})"),
+        },
+        Value::Array(a) => {
+            let text = v.to_string();
+            if text.len() <= MAX {
+                text
+            } else {
+                format!("an array of {} values", a.len())
+            }
+        }
+        Value::Object(_) => "an object".to_string(),
+    }
 }
 
 /// JSON Lines input.
@@ -110,7 +313,8 @@ impl RaySource for JsonlSource {
         // is then parsed in parallel from a slice of it.
         let mut text = std::mem::take(&mut self.text);
         text.clear();
-        let mut lines: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
+        // (ray index, line number, column of the first byte, text range)
+        let mut lines: Vec<(u64, u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
         // A chunk ends where the buffered input ends: a co-process that writes one
         // ray and waits for its answer is not kept waiting for a full chunk.
         while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
@@ -123,7 +327,7 @@ impl RaySource for JsonlSource {
                 text.truncate(start);
                 continue;
             }
-            lines.push((self.index, line, a, b));
+            lines.push((self.index, line, (a - start) as u64 + 1, a, b));
             self.index += 1;
         }
         if lines.is_empty() {
@@ -132,13 +336,13 @@ impl RaySource for JsonlSource {
         }
         let defaults = &self.defaults;
         let bytes = &text[..];
-        out.par_extend(lines.par_iter().with_min_len(512).map(|&(i, l, a, b)| {
+        out.par_extend(lines.par_iter().with_min_len(512).map(|&(i, l, c, a, b)| {
             let raw = &bytes[a..b];
             let t = match std::str::from_utf8(raw) {
                 Ok(t) => std::borrow::Cow::Borrowed(t),
                 Err(_) => String::from_utf8_lossy(raw),
             };
-            parse_object(i, l, &t, defaults)
+            parse_object(i, l, c, &t, defaults)
         }));
         self.text = text;
         Ok(true)
@@ -155,6 +359,8 @@ pub struct JsonArraySource {
     defaults: RayDefaults,
     index: u64,
     state: ArrayState,
+    /// Bytes read since the last newline: the 0-based column of the next byte.
+    column: u64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -173,7 +379,14 @@ impl JsonArraySource {
             defaults,
             index: 0,
             state: ArrayState::Start,
+            column: 0,
         }
+    }
+
+    /// Consumes the byte [`peek`](Self::peek) returned (never a newline).
+    fn consume_byte(&mut self) {
+        self.reader.consume(1);
+        self.column += 1;
     }
 
     fn error(&self, message: impl Into<String>) -> Error {
@@ -193,17 +406,15 @@ impl JsonArraySource {
             }
             match buf.iter().position(|b| !b.is_ascii_whitespace()) {
                 Some(i) => {
-                    let nl = buf[..i].iter().filter(|b| **b == b'\n').count() as u64;
+                    let nl = advance(&buf[..i], &mut self.column);
                     let b = buf[i];
                     self.reader.consume(i);
                     self.reader.add_lines(nl);
                     return Ok(Some(b));
                 }
                 None => {
-                    let (n, nl) = (
-                        buf.len(),
-                        buf.iter().filter(|b| **b == b'\n').count() as u64,
-                    );
+                    let n = buf.len();
+                    let nl = advance(buf, &mut self.column);
                     self.reader.consume(n);
                     self.reader.add_lines(nl);
                 }
@@ -212,9 +423,10 @@ impl JsonArraySource {
     }
 
     /// Reads one element (an object or any value) up to the `,` or `]` after it.
-    /// Returns (line of its first byte, text).
-    fn element(&mut self) -> Result<(u64, String), Error> {
+    /// Returns (line and 1-based column of its first byte, text).
+    fn element(&mut self) -> Result<(u64, u64, String), Error> {
         let line = self.reader.line() + 1;
+        let column = self.column + 1;
         let mut text = Vec::new();
         let (mut depth, mut in_str, mut esc) = (0i32, false, false);
         loop {
@@ -236,11 +448,13 @@ impl JsonArraySource {
                     (true, false, b'"') => in_str = false,
                     (false, _, b'"') => in_str = true,
                     (false, _, b'{') | (false, _, b'[') => depth += 1,
-                    (false, _, b'}') | (false, _, b']') => depth -= 1,
+                    // A stray `}` stays in this element (which is then bad) instead
+                    // of swallowing the rest of the array.
+                    (false, _, b'}') | (false, _, b']') => depth = (depth - 1).max(0),
                     _ => {}
                 }
             }
-            let nl = buf[..used].iter().filter(|b| **b == b'\n').count() as u64;
+            let nl = advance(&buf[..used], &mut self.column);
             text.extend_from_slice(&buf[..used]);
             self.reader.consume(used);
             self.reader.add_lines(nl);
@@ -248,7 +462,11 @@ impl JsonArraySource {
                 return Err(self.error(format!("an array element is longer than {MAX_LINE} bytes")));
             }
             if end {
-                return Ok((line, String::from_utf8_lossy(&text).trim().to_string()));
+                return Ok((
+                    line,
+                    column,
+                    String::from_utf8_lossy(&text).trim().to_string(),
+                ));
             }
         }
     }
@@ -259,29 +477,35 @@ impl RaySource for JsonArraySource {
         if self.state == ArrayState::Start {
             match self.peek()? {
                 Some(b'[') => {
-                    self.reader.consume(1);
+                    self.consume_byte();
                     self.state = ArrayState::Inside;
                     if self.peek()? == Some(b']') {
-                        self.reader.consume(1);
+                        self.consume_byte();
                         self.state = ArrayState::Done;
                     }
                 }
                 None => self.state = ArrayState::Done,
+                Some(b'{') => {
+                    return Err(self.error(
+                        "a JSON ray file must be an array of ray objects; one object per \
+                         line is JSON Lines (--input-format jsonl, or a .jsonl name)",
+                    ));
+                }
                 Some(_) => {
                     return Err(self.error("a JSON ray file must be an array of ray objects"));
                 }
             }
         }
-        let mut items: Vec<(u64, u64, String)> = Vec::new();
+        let mut items: Vec<(u64, u64, u64, String)> = Vec::new();
         while self.state == ArrayState::Inside && items.len() < max {
             self.peek()?;
-            let (line, text) = self.element()?;
-            items.push((self.index, line, text));
+            let (line, column, text) = self.element()?;
+            items.push((self.index, line, column, text));
             self.index += 1;
             match self.peek()? {
-                Some(b',') => self.reader.consume(1),
+                Some(b',') => self.consume_byte(),
                 Some(b']') => {
-                    self.reader.consume(1);
+                    self.consume_byte();
                     self.state = ArrayState::Done;
                     if self.peek()?.is_some() {
                         return Err(self.error("unexpected data after the closing ]"));
@@ -297,13 +521,27 @@ impl RaySource for JsonArraySource {
         out.par_extend(
             items
                 .into_par_iter()
-                .map(|(i, l, t)| parse_object(i, l, &t, defaults)),
+                .map(|(i, l, c, t)| parse_object(i, l, c, &t, defaults)),
         );
         Ok(true)
     }
 
     fn name(&self) -> &str {
         self.reader.name()
+    }
+}
+
+/// Counts the newlines in `bytes` about to be consumed and moves `column` past them.
+fn advance(bytes: &[u8], column: &mut u64) -> u64 {
+    match memchr::memrchr(b'\n', bytes) {
+        Some(last) => {
+            *column = (bytes.len() - last - 1) as u64;
+            memchr::memchr_iter(b'\n', bytes).count() as u64
+        }
+        None => {
+            *column += bytes.len() as u64;
+            0
+        }
     }
 }
 
@@ -317,6 +555,7 @@ mod tests {
         let r = parse_object(
             0,
             1,
+            1,
             r#"{"origin":[0,0,0],"direction":[0,0,2],"tmax":"inf","id":"a"}"#,
             &d,
         );
@@ -324,14 +563,156 @@ mod tests {
         let ray = r.ray.unwrap();
         assert_eq!(ray.direction.z, 1.0);
         assert_eq!(ray.tmax, f32::INFINITY);
-        let bad = parse_object(0, 1, r#"{"origin":[0,0],"direction":[0,0,1]}"#, &d);
-        assert!(bad.ray.unwrap_err().contains("not a valid ray object"));
         let nested = parse_object(
             0,
+            1,
             1,
             r#"{"origin":[0,0,0],"direction":[0,0,1],"id":[1]}"#,
             &d,
         );
-        assert!(nested.ray.unwrap_err().contains("scalar"));
+        assert!(nested.ray.unwrap_err().contains("\"id\" must be"));
+    }
+
+    fn error_of(text: &str) -> String {
+        parse_object(0, 1, 1, text, &RayDefaults::default())
+            .ray
+            .unwrap_err()
+    }
+
+    #[test]
+    fn errors_speak_of_json_and_the_fields_never_of_rust_types() {
+        let cases = [
+            (
+                r#"{"origin":"a","direction":[0,0,1]}"#,
+                r#""origin" must be an array of 3 numbers, got a string ("a")"#,
+            ),
+            (
+                r#"{"origin":[0,0],"direction":[0,0,1]}"#,
+                r#""origin" must be an array of 3 numbers, got [0,0]"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":{"x":1}}"#,
+                r#""direction" must be an array of 3 numbers, got an object"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,"1"]}"#,
+                r#"got [0,0,"1"]"#,
+            ),
+            (r#"{"origin":null,"direction":[0,0,1]}"#, "got null"),
+            (r#"{"origin":[0,0,0]}"#, r#"missing field "direction""#),
+            (r#"{}"#, r#"missing fields "origin" and "direction""#),
+            (
+                r#"{"orign":[0,0,0],"direction":[0,0,1]}"#,
+                r#"missing field "origin"; unknown field "orign" (fields: origin, direction, tmin, tmax, id)"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"tmin":true}"#,
+                r#""tmin" must be a number, null, "inf" or "-inf", got true"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"tmax":"far"}"#,
+                r#""tmax" must be a number, null, "inf" or "-inf", got a string ("far")"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"id":{"a":1}}"#,
+                r#""id" must be a string, a number, true, false or null, got an object"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"origin":[0,0,0]}"#,
+                r#"the field "origin" is given twice"#,
+            ),
+            ("[1,2,3]", "expected a ray object such as"),
+            ("\"ray\"", "got a string (\"ray\")"),
+            ("17", "got a number (17)"),
+            ("null", "got null"),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1]} x"#,
+                "not valid JSON: unexpected text after the value (column 40)",
+            ),
+            (
+                r#"{"origin":[0,0,0] "direction":[0,0,1]}"#,
+                r#"not valid JSON: expected "," or "}" after a field (column 19)"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1]"#,
+                "not valid JSON: an object is not closed with }",
+            ),
+            (
+                r#"{"origin":[0,0,0,"direction":[0,0,1]}"#,
+                r#"expected "," or "]" after an array element (column 29)"#,
+            ),
+            (
+                r#"{"origin":[0,0,0,0],"direction":[0,0,1]}"#,
+                r#""origin" must be an array of 3 numbers, got [0,0,0,0]"#,
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],}"#,
+                "no trailing comma",
+            ),
+            (
+                r#"{origin:[0,0,0]}"#,
+                "field names must be strings in double quotes",
+            ),
+            (
+                r#"{"origin":[1e400,0,0],"direction":[0,0,1]}"#,
+                "a number is too large",
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"tmin":nul}"#,
+                "expected true, false or null",
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"tmin":}"#,
+                "expected a value",
+            ),
+            (
+                r#"{"origin":[0,0,0],"direction":[0,0,1],"id":"a"#,
+                "a string is not closed",
+            ),
+            ("", "an empty array element"),
+        ];
+        for (text, want) in cases {
+            let e = error_of(text);
+            assert!(e.contains(want), "{text}: {e}");
+            for word in [
+                "struct", "JsonRay", "Bound", "enum", "sequence", "map", "::", "`", "f64", "EOF",
+            ] {
+                assert!(!e.contains(word), "{text}: {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_ray_keeps_its_id_and_a_syntax_error_its_position() {
+        let d = RayDefaults::default();
+        let r = parse_object(
+            3,
+            7,
+            1,
+            r#"{"origin":"a","direction":[0,0,1],"id":1.50}"#,
+            &d,
+        );
+        assert_eq!(r.id, Some(RayId("1.50".into())));
+        assert_eq!(r.line, 7);
+        // An element starting at column 10 of line 7, broken on its third line.
+        let text = "{\"origin\":[0,0,0],\n \"direction\":\n [0,0 1]}";
+        let r = parse_object(3, 7, 10, text, &d);
+        assert_eq!(r.line, 9);
+        let e = r.ray.unwrap_err();
+        assert!(e.ends_with("(column 7)"), "{e}");
+        let r = parse_object(3, 7, 10, r#"{"origin" [0,0,0]}"#, &d);
+        assert_eq!(r.line, 7);
+        assert!(r.ray.unwrap_err().ends_with("(column 20)"));
+    }
+
+    #[test]
+    fn columns_follow_the_bytes_consumed() {
+        let mut c = 4;
+        assert_eq!(advance(b"ab", &mut c), 0);
+        assert_eq!(c, 6);
+        assert_eq!(advance(b"a\nbc\ndef", &mut c), 2);
+        assert_eq!(c, 3);
+        assert_eq!(advance(b"\n", &mut c), 1);
+        assert_eq!(c, 0);
     }
 }

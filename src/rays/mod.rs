@@ -110,16 +110,10 @@ pub fn make_ray(
         direction[2] as f32,
     );
     if !o.is_finite() {
-        return Err(format!(
-            "origin ({}, {}, {}) is not finite",
-            origin[0], origin[1], origin[2]
-        ));
+        return Err(not_finite("origin", origin));
     }
     if !d.is_finite() {
-        return Err(format!(
-            "direction ({}, {}, {}) is not finite",
-            direction[0], direction[1], direction[2]
-        ));
+        return Err(not_finite("direction", direction));
     }
     let len = d.as_dvec3().length();
     if len == 0.0 || !len.is_finite() {
@@ -133,7 +127,11 @@ pub fn make_ray(
         return Err("tmin and tmax must be numbers".to_string());
     }
     if tmin > tmax {
-        return Err(format!("tmin ({tmin}) is greater than tmax ({tmax})"));
+        return Err(format!(
+            "tmin ({}) is greater than tmax ({})",
+            Num(tmin),
+            Num(tmax)
+        ));
     }
     Ok(Ray {
         origin: o,
@@ -142,6 +140,47 @@ pub fn make_ray(
         tmax,
     })
 }
+
+/// `origin (1e39, 0, 0) is not finite`, saying why when the numbers themselves are
+/// finite but too large for the 32-bit floats rays are traced in.
+fn not_finite(what: &str, v: [f64; 3]) -> String {
+    let why = if v.iter().all(|x| x.is_finite()) {
+        " (beyond the 32-bit float range, about ±3.4e38)"
+    } else {
+        ""
+    };
+    format!(
+        "{what} ({}, {}, {}) is not finite{why}",
+        Num(v[0]),
+        Num(v[1]),
+        Num(v[2])
+    )
+}
+
+/// A number as messages show it: the shortest text that reads back as the same
+/// value, in scientific form for magnitudes from 1e16 up and below 1e-5 (`1e39`,
+/// `2.5e-7`, not forty digits), plain otherwise (`0`, `-1.5`, `100`), and `inf`,
+/// `-inf`, `NaN`.
+#[derive(Clone, Copy, Debug)]
+pub struct Num<T>(pub T);
+
+macro_rules! num_display {
+    ($t:ty) => {
+        impl std::fmt::Display for Num<$t> {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                let x = self.0;
+                let a = x.abs();
+                if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&a) {
+                    write!(f, "{x:e}")
+                } else {
+                    write!(f, "{x}")
+                }
+            }
+        }
+    };
+}
+num_display!(f64);
+num_display!(f32);
 
 /// Opens `--rays FILE|-`, choosing the format from `format`, the extension, or (on
 /// stdin and unknown extensions) the first non-blank byte.
@@ -346,16 +385,11 @@ impl LineReader {
     }
 }
 
-/// Parses a number cell: plain decimal, exponent, `inf`, `-inf`.
+/// Parses a number cell: plain decimal, exponent (`1e-3`, `2.5E+07`), and `inf`,
+/// `infinity`, `nan` in any case, with an optional sign; surrounding whitespace is
+/// ignored. (This is what Rust's float parser accepts.)
 pub fn parse_number(s: &str) -> Option<f64> {
-    let s = s.trim();
-    let lower = s.to_ascii_lowercase();
-    match lower.as_str() {
-        "inf" | "+inf" | "infinity" | "+infinity" => Some(f64::INFINITY),
-        "-inf" | "-infinity" => Some(f64::NEG_INFINITY),
-        "nan" | "+nan" | "-nan" => Some(f64::NAN),
-        _ => s.parse::<f64>().ok(),
-    }
+    s.trim().parse::<f64>().ok()
 }
 
 #[cfg(test)]
@@ -408,5 +442,51 @@ mod tests {
         assert_eq!(&*RayId::from_text("a,b").0, "\"a,b\"");
         assert_eq!(RayId::from_text("x\"y").as_text(), "x\"y");
         assert_eq!(&*RayId::from_text("nan").0, "\"nan\"");
+    }
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        let show = |x: f64| Num(x).to_string();
+        assert_eq!(show(1e39), "1e39");
+        assert_eq!(show(-2.5e-7), "-2.5e-7");
+        assert_eq!(show(0.1), "0.1");
+        assert_eq!(show(0.0), "0");
+        assert_eq!(show(-1.5), "-1.5");
+        assert_eq!(show(123456.0), "123456");
+        assert_eq!(show(1e16), "1e16");
+        assert_eq!(show(f64::INFINITY), "inf");
+        assert_eq!(show(f64::NAN), "NaN");
+        assert_eq!(Num(1e30f32).to_string(), "1e30");
+        assert_eq!(Num(0.1f32).to_string(), "0.1");
+        let d = RayDefaults::default();
+        assert_eq!(
+            make_ray([1e39, 0.0, -0.5], [0.0, 0.0, 1.0], None, None, &d).unwrap_err(),
+            "origin (1e39, 0, -0.5) is not finite (beyond the 32-bit float range, about ±3.4e38)"
+        );
+        assert_eq!(
+            make_ray([0.0; 3], [f64::INFINITY, 0.0, 1.0], None, None, &d).unwrap_err(),
+            "direction (inf, 0, 1) is not finite"
+        );
+        assert_eq!(
+            make_ray([0.0; 3], [0.0, 0.0, 1.0], Some(1e30), Some(1.0), &d).unwrap_err(),
+            "tmin (1e30) is greater than tmax (1)"
+        );
+    }
+
+    #[test]
+    fn number_cells() {
+        for (s, x) in [
+            ("1", 1.0),
+            (" -2.5e+03 ", -2500.0),
+            ("INF", f64::INFINITY),
+            ("-Infinity", f64::NEG_INFINITY),
+            ("+inf", f64::INFINITY),
+        ] {
+            assert_eq!(parse_number(s), Some(x), "{s}");
+        }
+        assert!(parse_number("-NaN").unwrap().is_nan());
+        for s in ["", "x", "1_0", "1,5", "0x10", "in"] {
+            assert_eq!(parse_number(s), None, "{s}");
+        }
     }
 }
