@@ -241,8 +241,8 @@ fn distance(a: &str, b: &str) -> usize {
     for (i, row) in d.iter_mut().enumerate() {
         row[0] = i;
     }
-    for j in 0..=b.len() {
-        d[0][j] = j;
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j;
     }
     for i in 1..=a.len() {
         for j in 1..=b.len() {
@@ -352,37 +352,6 @@ pub(super) fn trimmed(text: &[u8], start: usize) -> (usize, usize) {
     (a, a + t.trim_ascii_end().len())
 }
 
-/// Cells of a line: up to 16 in place, more on the heap.
-struct Cells<'a> {
-    inline: [&'a str; 16],
-    n: usize,
-    heap: Vec<&'a str>,
-}
-
-impl<'a> Cells<'a> {
-    #[inline]
-    fn push(&mut self, c: &'a str) {
-        if self.n < self.inline.len() {
-            self.inline[self.n] = c;
-        } else {
-            if self.heap.is_empty() {
-                self.heap.extend_from_slice(&self.inline);
-            }
-            self.heap.push(c);
-        }
-        self.n += 1;
-    }
-
-    #[inline]
-    fn as_slice(&self) -> &[&'a str] {
-        if self.heap.is_empty() {
-            &self.inline[..self.n]
-        } else {
-            &self.heap
-        }
-    }
-}
-
 fn parse_line(
     index: u64,
     line: u64,
@@ -393,27 +362,34 @@ fn parse_line(
     // Lines without quotes (nearly all) are split in place; the cells are the same
     // as `split_cells` gives, without an allocation per cell.
     let owned;
-    let mut cells = Cells {
-        inline: [""; 16],
-        n: 0,
-        heap: Vec::new(),
-    };
-    if text.contains('"') {
+    let mut inline: [&str; 16] = [""; 16];
+    let mut heap: Vec<&str> = Vec::new();
+    let cells: &[&str] = if text.contains('"') {
         owned = split_cells(text, cols.sep);
-        cells.heap.extend(owned.iter().map(String::as_str));
-        cells.n = cells.heap.len();
+        heap.extend(owned.iter().map(String::as_str));
+        &heap
     } else {
+        let mut n = 0;
+        let mut push = |c| {
+            if n < inline.len() {
+                inline[n] = c;
+            } else {
+                if heap.is_empty() {
+                    heap.extend_from_slice(&inline);
+                }
+                heap.push(c);
+            }
+            n += 1;
+        };
         let bytes = text.as_bytes();
         match cols.sep {
             Separator::Comma => {
                 let mut a = 0;
-                for i in 0..=bytes.len() {
-                    if i < bytes.len() && bytes[i] != b',' {
-                        continue;
-                    }
-                    cells.push(trim(&text[a..i]));
+                for i in memchr::memchr_iter(b',', bytes) {
+                    push(trim(&text[a..i]));
                     a = i + 1;
                 }
+                push(trim(&text[a..]));
             }
             Separator::Whitespace => {
                 let mut i = 0;
@@ -426,12 +402,12 @@ fn parse_line(
                     while i < bytes.len() && !is_blank(bytes[i]) {
                         i += 1;
                     }
-                    cells.push(&text[a..i]);
+                    push(&text[a..i]);
                 }
             }
         }
-    }
-    let cells = cells.as_slice();
+        if heap.is_empty() { &inline[..n] } else { &heap }
+    };
     let mut id = None;
     let ray = (|| {
         if cols.headerless && cells.len() != 6 && cells.len() != 8 {
@@ -462,12 +438,14 @@ fn parse_line(
             }
         };
         // A line too short for the header is that, not a typo in its first cell.
-        let required = cols.o.iter().chain(&cols.d);
-        if let Some((k, col)) = required
-            .clone()
-            .enumerate()
-            .find(|(_, c)| **c >= cells.len())
-        {
+        let required = [
+            cols.o[0], cols.o[1], cols.o[2], cols.d[0], cols.d[1], cols.d[2],
+        ];
+        if required.iter().any(|&c| c >= cells.len()) {
+            let (k, col) = (0..6)
+                .map(|k| (k, required[k]))
+                .find(|&(_, c)| c >= cells.len())
+                .expect("one is missing");
             return Err(format!(
                 "missing {} (column {}){}",
                 NAMES[k],
@@ -476,9 +454,9 @@ fn parse_line(
             ));
         }
         let mut v = [0f64; 6];
-        for (k, col) in required.enumerate() {
-            let cell = cells[*col];
-            v[k] = number(cell).ok_or_else(|| not_a_number(k, *col, cell))?;
+        for (k, &col) in required.iter().enumerate() {
+            let cell = cells[col];
+            v[k] = number(cell).ok_or_else(|| not_a_number(k, col, cell))?;
         }
         let opt = |col: Option<usize>, k: usize| -> Result<Option<f64>, String> {
             match col.and_then(|c| cells.get(c).map(|cell| (c, cell))) {
