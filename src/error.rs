@@ -86,20 +86,30 @@ pub fn panic_is_caught() -> bool {
     CATCHING.with(|c| c.get())
 }
 
-/// `x` as messages show numbers: the shortest text that reads back as `x`, in
-/// scientific notation for very large and very small magnitudes (`1e39`, not
-/// forty digits), `inf`, `-inf` and `NaN` by name.
-pub fn number(x: f64) -> String {
-    if !x.is_finite() {
-        return format!("{x}");
-    }
-    let a = x.abs();
-    if a != 0.0 && !(1e-5..1e16).contains(&a) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
+/// A number as messages show it: the shortest text that reads back as the same
+/// value, in scientific form for magnitudes from 1e16 up and below 1e-5 (`1e39`,
+/// `2.5e-7`, not forty digits), plain otherwise (`0`, `-1.5`, `100`), and `inf`,
+/// `-inf`, `NaN`.
+#[derive(Clone, Copy, Debug)]
+pub struct Num<T>(pub T);
+
+macro_rules! num_display {
+    ($t:ty) => {
+        impl std::fmt::Display for Num<$t> {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                let x = self.0;
+                let a = x.abs();
+                if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&a) {
+                    write!(f, "{x:e}")
+                } else {
+                    write!(f, "{x}")
+                }
+            }
+        }
+    };
 }
+num_display!(f64);
+num_display!(f32);
 
 /// The name of `known` nearest to `name` (case-insensitive edit distance of at
 /// most a third of its length, and at least 1), for did-you-mean hints.
@@ -138,14 +148,13 @@ mod tests {
 
     #[test]
     fn numbers_print_short() {
-        assert_eq!(number(1e39), "1e39");
-        assert_eq!(number(-2.5e-7), "-2.5e-7");
-        assert_eq!(number(1.5), "1.5");
-        assert_eq!(number(0.0), "0");
-        assert_eq!(number(1e15), "1000000000000000");
-        assert_eq!(number(f64::INFINITY), "inf");
-        assert_eq!(number(f64::NAN), "NaN");
-        assert_eq!(number(0.1f32 as f64).parse::<f64>().unwrap(), 0.1f32 as f64);
+        assert_eq!(Num(1e39).to_string(), "1e39");
+        assert_eq!(Num(-2.5e-7).to_string(), "-2.5e-7");
+        assert_eq!(Num(1.5).to_string(), "1.5");
+        assert_eq!(Num(0.0).to_string(), "0");
+        assert_eq!(Num(1e15).to_string(), "1000000000000000");
+        assert_eq!(Num(f64::INFINITY).to_string(), "inf");
+        assert_eq!(Num(1e30f32).to_string(), "1e30");
     }
 
     #[test]

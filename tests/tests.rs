@@ -9,6 +9,8 @@
 //! * [`kernels`]: the triangle kernels on single triangles, attribute interpolation.
 //! * [`watertight`]: rays never slip through a closed mesh; crossings are counted.
 //! * [`rays`]: ray input formats and bad ray lines, through `cast`.
+//! * [`ray_input`]: whitespace-separated rays, header and data errors, JSON errors
+//!   in the user's terms, short numbers in messages.
 //! * [`records`]: output formats, fields, queries and their options, through `cast`.
 //! * [`cli`]: `info`, `cast` and `bench` as processes: mesh errors, stats, threads,
 //!   ordering, co-processes, closed pipes.
@@ -52,6 +54,8 @@ mod kernels;
 mod meshes_ply_stl;
 #[path = "tests/pick.rs"]
 mod pick;
+#[path = "tests/ray_input.rs"]
+mod ray_input;
 #[path = "tests/rays.rs"]
 mod rays;
 #[path = "tests/records.rs"]

@@ -157,30 +157,7 @@ fn not_finite(what: &str, v: [f64; 3]) -> String {
     )
 }
 
-/// A number as messages show it: the shortest text that reads back as the same
-/// value, in scientific form for magnitudes from 1e16 up and below 1e-5 (`1e39`,
-/// `2.5e-7`, not forty digits), plain otherwise (`0`, `-1.5`, `100`), and `inf`,
-/// `-inf`, `NaN`.
-#[derive(Clone, Copy, Debug)]
-pub struct Num<T>(pub T);
-
-macro_rules! num_display {
-    ($t:ty) => {
-        impl std::fmt::Display for Num<$t> {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                let x = self.0;
-                let a = x.abs();
-                if x.is_finite() && x != 0.0 && !(1e-5..1e16).contains(&a) {
-                    write!(f, "{x:e}")
-                } else {
-                    write!(f, "{x}")
-                }
-            }
-        }
-    };
-}
-num_display!(f64);
-num_display!(f32);
+pub use crate::error::Num;
 
 /// Opens `--rays FILE|-`, choosing the format from `format`, the extension, or (on
 /// stdin and unknown extensions) the first non-blank byte.

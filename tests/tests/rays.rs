@@ -187,7 +187,7 @@ fn every_kind_of_bad_ray_is_named() {
         ("0,0,0,0,0,1,2\n", "expected 6 numbers"),
         (
             "{\"origin\":[0,0],\"direction\":[0,0,1]}\n",
-            "not a valid ray object",
+            "must be an array of 3 numbers",
         ),
         ("{\"origin\":[0,0,0]}\n", "direction"),
         (

@@ -28,7 +28,7 @@
 use super::spec::{MAX_COORD, Spec};
 use super::{Camera, Pose, Projection};
 use crate::Error;
-use crate::error::number;
+use crate::error::Num;
 use crate::scene::{Bounds, Scene, SceneCamera};
 use glam::{DMat3, DMat4, DVec3, Vec3};
 
@@ -162,8 +162,8 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
                 "intrinsics",
                 format_args!(
                     "focal lengths must be positive, got fx={}, fy={}",
-                    number(fx),
-                    number(fy)
+                    Num(fx),
+                    Num(fy)
                 ),
             ));
         }
@@ -180,7 +180,7 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
                 "ortho",
                 format_args!(
                     "the half height must be positive and at most {MAX_COORD:e}, got {}",
-                    number(half)
+                    Num(half)
                 ),
             ));
         }
@@ -201,7 +201,7 @@ fn projection(spec: &Spec, [w, h]: [u32; 2]) -> Result<Projection, Error> {
             "fov",
             format_args!(
                 "{} is not a vertical field of view in degrees (0 < fov < 180)",
-                number(fov)
+                Num(fov)
             ),
         ));
     }

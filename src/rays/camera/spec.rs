@@ -11,7 +11,7 @@
 //! may also be written as the flag's text (`"1,2,3"`). Unknown keys are errors.
 
 use crate::Error;
-use crate::error::number;
+use crate::error::Num;
 use glam::DVec3;
 use serde_json::Value;
 use std::path::Path;
@@ -246,11 +246,11 @@ pub fn parse_list<const N: usize>(s: &str) -> Result<[f64; N], String> {
 
 fn check_number(x: f64) -> Result<f64, String> {
     if !x.is_finite() {
-        Err(format!("{} is not a finite number", number(x)))
+        Err(format!("{} is not a finite number", Num(x)))
     } else if x.abs() > MAX_COORD {
         Err(format!(
             "{} is too large (the limit is {MAX_COORD:e})",
-            number(x)
+            Num(x)
         ))
     } else {
         Ok(x)
