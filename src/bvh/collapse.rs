@@ -14,7 +14,7 @@
 //! past a leaf's count are padding, with id [`PADDING`].
 //!
 //! A tree primitive can stand for several triangles (triangles with identical boxes
-//! are built as one, see `group_identical` in the parent module); a leaf then holds
+//! are built as one, see `group_identical` in `build`); a leaf then holds
 //! them all, and a leaf larger than a node's count field can say is spread over extra
 //! nodes whose children share its box.
 

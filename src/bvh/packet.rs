@@ -11,9 +11,13 @@
 //! ray's own walk, so each ray meets its leaves in the same sequence and stops at
 //! the same first hit.
 
+use super::dispatch::Walk;
+use super::leaf::{Leaf, LeafVisit};
 use super::node::{self, ChildTest, RayConsts};
-use super::{Bvh, Hit, Stack, StackEntry, Ray, places};
+use super::stack::{Stack, StackEntry, places};
+use super::tree::{Bvh, Hit};
 use crate::intersect::Kernel;
+use crate::ray::Ray;
 
 /// Rays per packet.
 pub const PACKET: usize = 8;
@@ -80,159 +84,212 @@ impl Bvh {
         accept: &impl Fn(u32) -> bool,
         out: &mut [Option<Hit>],
     ) {
-        match self.path {
-            #[cfg(target_arch = "x86_64")]
-            super::SimdPath::Avx2 => {
-                // SAFETY: `path` is Avx2 only when `SimdPath::available` found AVX2
-                // and the bit-manipulation features (`build`, `set_simd_path`).
-                unsafe { self.packet_avx2::<K, ANY>(kernel, rays, accept, out) }
-            }
-            // SAFETY: the scalar test needs no CPU feature.
-            _ => unsafe { self.packet_walk::<node::Scalar, K, ANY>(kernel, rays, accept, out) },
-        }
+        self.dispatch(PacketWalk::<K, _, ANY> {
+            bvh: self,
+            kernel,
+            rays,
+            accept,
+            out,
+        });
     }
+}
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
-    fn packet_avx2<K: Kernel, const ANY: bool>(
-        &self,
-        kernel: K,
-        rays: &[Ray; PACKET],
-        accept: &impl Fn(u32) -> bool,
-        out: &mut [Option<Hit>],
-    ) {
-        // SAFETY: this function is compiled for and only called on CPUs with
-        // `SimdPath::Avx2`'s features.
-        unsafe { self.packet_walk::<node::Avx2, K, ANY>(kernel, rays, accept, out) }
-    }
+/// The packet walk, as a [`Walk`].
+///
+/// Closest hits: children are taken in order of the nearest entry distance among
+/// the rays that entered them; a popped entry keeps only the rays whose current
+/// hit may still lie in its box.
+///
+/// `any`: children in slot order (the same for every ray of the packet, and
+/// the order each ray's own `any` walk takes), so each ray meets its leaves in
+/// the order of its own walk and stops at the same first hit; a ray leaves the
+/// packet when it has one.
+struct PacketWalk<'a, K: Kernel, A, const ANY: bool> {
+    bvh: &'a Bvh,
+    kernel: K,
+    rays: &'a [Ray; PACKET],
+    accept: &'a A,
+    out: &'a mut [Option<Hit>],
+}
 
-    /// The packet walk.
-    ///
-    /// Closest hits: children are taken in order of the nearest entry distance among
-    /// the rays that entered them; a popped entry keeps only the rays whose current
-    /// hit may still lie in its box.
-    ///
-    /// `any`: children in slot order (the same for every ray of the packet, and
-    /// the order each ray's own `any` walk takes), so each ray meets its leaves in
-    /// the order of its own walk and stops at the same first hit; a ray leaves the
-    /// packet when it has one.
-    ///
-    /// # Safety
-    /// The CPU must support `T`'s instruction set.
+impl<K: Kernel, A: Fn(u32) -> bool, const ANY: bool> Walk for PacketWalk<'_, K, A, ANY> {
+    type Output = ();
+
     #[inline(always)]
-    unsafe fn packet_walk<T: ChildTest, K: Kernel, const ANY: bool>(
-        &self,
-        kernel: K,
-        rays: &[Ray; PACKET],
-        accept: &impl Fn(u32) -> bool,
-        out: &mut [Option<Hit>],
-    ) {
+    unsafe fn walk<T: ChildTest>(self) {
+        let PacketWalk {
+            bvh,
+            kernel,
+            rays,
+            accept,
+            out,
+        } = self;
+        let mut state = Rays::<K>::new(kernel, rays);
+        let mut stack: Stack<Entry> = Stack::new();
+        let mut cur = Entry {
+            child: 0,
+            count: 0,
+            rays: state.active,
+            dist: 0.0,
+        };
+        loop {
+            if cur.count == 0 {
+                // SAFETY: forwarded from the caller.
+                if let Some(next) = unsafe { state.enter::<T, ANY>(bvh, cur, &mut stack) } {
+                    cur = next;
+                    continue;
+                }
+            } else {
+                state.leaf::<ANY>(bvh, cur, accept);
+                if state.active == 0 {
+                    break;
+                }
+            }
+            let Some(next) = next_entry::<ANY>(&mut stack, state.active, &state.limit) else {
+                break;
+            };
+            cur = next;
+        }
+        out.copy_from_slice(&state.hits);
+    }
+}
+
+/// The packet's rays as the walk goes: their constants for the child test and the
+/// kernel, their `tmax` (and the widened limit the child test compares with), the
+/// hits so far, and which rays still walk (`any` drops a ray at its first hit).
+struct Rays<'a, K: Kernel> {
+    rays: &'a [Ray; PACKET],
+    rc: [RayConsts; PACKET],
+    p: [K::Prepared; PACKET],
+    tmax: [f32; PACKET],
+    limit: [f32; PACKET],
+    hits: [Option<Hit>; PACKET],
+    active: u32,
+    /// All rays share an octant (see [`ChildTest::test_packet`]).
+    one_octant: bool,
+}
+
+impl<'a, K: Kernel> Rays<'a, K> {
+    #[inline(always)]
+    fn new(kernel: K, rays: &'a [Ray; PACKET]) -> Self {
         let rc: [RayConsts; PACKET] = std::array::from_fn(|k| {
             RayConsts::new(rays[k].origin, rays[k].direction, rays[k].tmin)
         });
         let p: [K::Prepared; PACKET] =
             std::array::from_fn(|k| kernel.prepare(rays[k].origin, rays[k].direction));
-        let mut tmax: [f32; PACKET] = std::array::from_fn(|k| rays[k].tmax);
-        let mut limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(tmax[k]));
-        let mut hits: [Option<Hit>; PACKET] = [None; PACKET];
-        // Rays still walking (`any` drops a ray at its first hit).
-        let mut active: u32 = (1 << PACKET) - 1;
+        let tmax: [f32; PACKET] = std::array::from_fn(|k| rays[k].tmax);
+        let limit: [f32; PACKET] = std::array::from_fn(|k| node::widen_tmax(tmax[k]));
         let one_octant = rc.iter().all(|r| r.sign == rc[0].sign);
-        let mut stack: Stack<Entry> = Stack::new();
-        let mut cur = Entry {
-            child: 0,
-            count: 0,
-            rays: active,
-            dist: 0.0,
-        };
-        loop {
-            if cur.count == 0 {
-                let node = &self.nodes[cur.child as usize];
-                let mut child_rays = [0u32; 8];
-                let mut child_near = [0f32; 8];
-                // SAFETY: forwarded from the caller.
-                let union = unsafe {
-                    T::test_packet(
-                        node,
-                        &rc,
-                        cur.rays,
-                        &limit,
-                        one_octant,
-                        &mut child_rays,
-                        &mut child_near,
-                    )
-                };
-                if union != 0 {
-                    let entry = |slot: usize| Entry {
-                        child: node.child[slot],
-                        count: node.count[slot] as u32,
-                        rays: child_rays[slot],
-                        dist: child_near[slot],
-                    };
-                    if union & (union - 1) == 0 {
-                        cur = entry(union.trailing_zeros() as usize);
-                        continue;
-                    }
-                    // As a single walk does: each child straight to its place,
-                    // nearest on top, ties by lowest slot (`any`: in slot order).
-                    stack.make_room();
-                    // SAFETY: forwarded from the caller.
-                    let place = unsafe { places::<T, ANY>(&child_near, union) };
-                    stack.push_placed(union, &place, entry);
-                    cur = stack.pop_unchecked();
-                    continue;
-                }
-            } else {
-                let mut m = cur.rays;
-                while m != 0 {
-                    let k = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    let (first, count, tmin) = (cur.child, cur.count, rays[k].tmin);
-                    let hit = &mut hits[k];
-                    self.leaf_visit::<K, ANY>(&p[k], first, count, tmin, &mut tmax[k], accept, hit);
-                    if ANY && hit.is_some() {
-                        active &= !(1 << k);
-                    }
-                    limit[k] = node::widen_tmax(tmax[k]);
-                }
-                if active == 0 {
-                    break;
-                }
-            }
-            let Some(next) = self.next_entry::<ANY>(&mut stack, active, &limit) else {
-                break;
-            };
-            cur = next;
+        Rays {
+            rays,
+            rc,
+            p,
+            tmax,
+            limit,
+            hits: [None; PACKET],
+            active: (1 << PACKET) - 1,
+            one_octant,
         }
-        out.copy_from_slice(&hits);
     }
 
-    /// Pops entries until one still has rays to walk it: the active ones, and for
-    /// closest hits only those whose current hit may still lie in the box (`any`'s
-    /// keys are not distances, and its `tmax` never shrinks).
+    /// Tests node `cur.child` against the rays of `cur`: the child to take next
+    /// when some ray enters one (the others pushed, nearest on top, ties by lowest
+    /// slot; `any`: in slot order, as a single walk does), else None.
+    ///
+    /// # Safety
+    /// The CPU must support `T`'s instruction set.
     #[inline(always)]
-    fn next_entry<const ANY: bool>(
+    unsafe fn enter<T: ChildTest, const ANY: bool>(
         &self,
+        bvh: &Bvh,
+        cur: Entry,
         stack: &mut Stack<Entry>,
-        active: u32,
-        limit: &[f32; PACKET],
     ) -> Option<Entry> {
-        loop {
-            let mut e = stack.pop()?;
-            e.rays &= active;
-            if !ANY {
-                let mut m = e.rays;
-                while m != 0 {
-                    let k = m.trailing_zeros() as usize;
-                    m &= m - 1;
-                    if e.dist > limit[k] {
-                        e.rays &= !(1 << k);
-                    }
+        let node = &bvh.nodes[cur.child as usize];
+        let mut child_rays = [0u32; 8];
+        let mut child_near = [0f32; 8];
+        let (rc, limit, one_octant) = (&self.rc, &self.limit, self.one_octant);
+        // SAFETY: forwarded from the caller.
+        let union = unsafe {
+            T::test_packet(
+                node,
+                rc,
+                cur.rays,
+                limit,
+                one_octant,
+                &mut child_rays,
+                &mut child_near,
+            )
+        };
+        if union == 0 {
+            return None;
+        }
+        let entry = |slot: usize| Entry {
+            child: node.child[slot],
+            count: node.count[slot] as u32,
+            rays: child_rays[slot],
+            dist: child_near[slot],
+        };
+        if union & (union - 1) == 0 {
+            return Some(entry(union.trailing_zeros() as usize));
+        }
+        stack.make_room();
+        // SAFETY: forwarded from the caller.
+        let place = unsafe { places::<T, ANY>(&child_near, union) };
+        stack.push_placed(union, &place, entry);
+        Some(stack.pop_unchecked())
+    }
+
+    /// Visits leaf `cur` for each of its rays.
+    #[inline(always)]
+    fn leaf<const ANY: bool>(&mut self, bvh: &Bvh, cur: Entry, accept: &impl Fn(u32) -> bool) {
+        let leaf = Leaf {
+            first: cur.child,
+            count: cur.count,
+        };
+        let mut m = cur.rays;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            let mut visit = LeafVisit::<K, _> {
+                prepared: &self.p[k],
+                tmin: self.rays[k].tmin,
+                accept,
+                hit: &mut self.hits[k],
+            };
+            visit.visit::<ANY>(bvh, leaf, &mut self.tmax[k]);
+            if ANY && self.hits[k].is_some() {
+                self.active &= !(1 << k);
+            }
+            self.limit[k] = node::widen_tmax(self.tmax[k]);
+        }
+    }
+}
+
+/// Pops entries until one still has rays to walk it: the active ones, and for
+/// closest hits only those whose current hit may still lie in the box (`any`'s
+/// keys are not distances, and its `tmax` never shrinks).
+#[inline(always)]
+fn next_entry<const ANY: bool>(
+    stack: &mut Stack<Entry>,
+    active: u32,
+    limit: &[f32; PACKET],
+) -> Option<Entry> {
+    loop {
+        let mut e = stack.pop()?;
+        e.rays &= active;
+        if !ANY {
+            let mut m = e.rays;
+            while m != 0 {
+                let k = m.trailing_zeros() as usize;
+                m &= m - 1;
+                if e.dist > limit[k] {
+                    e.rays &= !(1 << k);
                 }
             }
-            if e.rays != 0 {
-                return Some(e);
-            }
+        }
+        if e.rays != 0 {
+            return Some(e);
         }
     }
 }
