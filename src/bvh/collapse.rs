@@ -29,7 +29,7 @@ pub const LEAF_TRIANGLES: u32 = 4;
 /// The id of an unused lane of a leaf's last block.
 pub const PADDING: u32 = u32::MAX;
 /// The most triangles one leaf child can reference (its count is a `u16`).
-const COUNT_MAX: usize = u16::MAX as usize;
+pub(super) const COUNT_MAX: usize = u16::MAX as usize;
 
 /// The collapsed tree: nodes (the root first) and leaf blocks (with the triangle id
 /// of each lane, [`PADDING`] for unused ones).

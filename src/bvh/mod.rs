@@ -17,12 +17,13 @@
 //! one per triangle; `crate::crossing` turns those into surface-crossing counts),
 //! and [`Bvh::closest_many`] / [`Bvh::any_many`] for batches. Ties in `closest` go
 //! to the lowest triangle id, so results do not depend on the tree.
+//! [`Bvh::validate`] checks a tree's structure.
 //!
 //! Modules, each using only those listed before it: [`node`] (the child test),
 //! `tree` ([`Bvh`], [`Hit`]), `stack`, `prefetch`, `dispatch` (the AVX2 or scalar
 //! child test for a walk), `leaf` (leaf visits), `walk` (single rays), `stream`
 //! (lockstep walkers), [`packet`] (coherent rays), `batch` (many rays), [`collapse`],
-//! [`sah`], `build` ([`Bvh::build`]), [`brute`] (the test oracle).
+//! [`sah`], `build` ([`Bvh::build`]), `validate`, [`brute`] (the test oracle).
 
 mod batch;
 pub mod brute;
@@ -37,6 +38,7 @@ pub mod sah;
 mod stack;
 mod stream;
 mod tree;
+mod validate;
 mod walk;
 
 pub use crate::ray::Ray;
@@ -44,3 +46,4 @@ pub use build::BuildQuality;
 pub use node::SimdPath;
 pub use stream::LANES;
 pub use tree::{Bvh, Hit, sort_and_dedupe};
+pub use validate::TreeError;

@@ -4,7 +4,7 @@
 //! Node 0 is the root; an inner child refers to a node by index, a leaf child to
 //! its first block and its number of triangles (four per block, in tree order).
 //! The tree is either empty (no nodes, no blocks) or has a root with at least one
-//! child.
+//! child. [`Bvh::validate`] checks the whole layout.
 
 use super::node::{SimdPath, WideNode};
 use crate::intersect::{TriBlock, TriangleHit};
