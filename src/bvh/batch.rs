@@ -1,6 +1,6 @@
 //! Queries over many rays at once: [`Bvh::closest_many`] and [`Bvh::any_many`].
 //!
-//! A batch is cut into groups of [`PACKET`](super::packet::PACKET) rays in order; a coherent group is
+//! A batch is cut into groups of [`PACKET`] rays in order; a coherent group is
 //! traced as a packet ([`super::packet`]), and the runs of rays between packets
 //! are streamed through the lockstep walkers ([`super::stream`]). Both give every
 //! ray exactly the answer [`Bvh::closest`] or [`Bvh::any`] gives it alone, so the

@@ -146,7 +146,7 @@ const TASKS: usize = 32;
 
 /// Collapses `bvh2`, whose primitive `p` stands for the triangles `members.of(p)`
 /// (ids into `triangles`). The top of the tree is collapsed in order until
-/// [`TASKS`] subtrees are pending; those are collapsed in parallel and appended.
+/// `TASKS` subtrees are pending; those are collapsed in parallel and appended.
 pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> Wide {
     use rayon::prelude::*;
     if bvh2.nodes.is_empty() {
