@@ -59,6 +59,15 @@ impl Members<'_> {
     }
 }
 
+/// The binary nodes that become one wide node's children: `ids[..n]`, and
+/// whether each is opened into a wide node of its own (`open`; else it becomes a
+/// leaf).
+struct Kids {
+    ids: [u32; 8],
+    open: [bool; 8],
+    n: usize,
+}
+
 /// What a child slot refers to.
 enum Child {
     Inner(u32),
@@ -160,6 +169,18 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
         small: &small,
         leaves: &leaves,
     };
+    let (top, pending) = collapse_top(input);
+    let parts: Vec<Wide> = pending
+        .par_iter()
+        .map(|&(b, _)| collapse_subtree(input, b))
+        .collect();
+    append(top, &parts, &pending)
+}
+
+/// The top of the tree, collapsed breadth first (so the pending subtrees are of
+/// similar size) until [`TASKS`] subtrees are pending: the nodes so far, and the
+/// pending `(binary node, wide node)` pairs.
+fn collapse_top(input: Input<'_>) -> (Wide, Vec<(u32, u32)>) {
     let mut top = Collapser::new(input);
     top.out.nodes.push(WideNode::EMPTY);
     if top.opens(0) {
@@ -167,9 +188,8 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
     } else {
         // A root small enough for one leaf: a wide root with that one child.
         let child = top.leaf_of(0);
-        top.out.nodes[0].set(0, &bvh2.nodes[0].aabb, child);
+        top.out.nodes[0].set(0, &input.bvh2.nodes[0].aabb, child);
     }
-    // Breadth first, so the pending subtrees are of similar size.
     let mut head = 0;
     while head < top.work.len() && top.work.len() - head < TASKS {
         let (b, w) = top.work[head];
@@ -177,30 +197,35 @@ pub fn collapse(bvh2: &Bvh2, members: Members<'_>, triangles: &[[Vec3; 3]]) -> W
         top.fill(b, w);
     }
     let pending = top.work.split_off(head);
-    let parts: Vec<Wide> = pending
-        .par_iter()
-        .map(|&(b, _)| {
-            let mut c = Collapser::new(input);
-            c.out.nodes.push(WideNode::EMPTY);
-            c.work.push((b, 0));
-            while let Some((b, w)) = c.work.pop() {
-                c.fill(b, w);
-            }
-            c.out
-        })
-        .collect();
-    let mut out = top.out;
-    // Each part's root fills the node reserved for it; its other nodes are
-    // appended, so its node `k >= 1` lands at `base + k - 1`, and its blocks at
-    // `block_base` on. The copies are made in parallel, straight into place.
+    (top.out, pending)
+}
+
+/// The subtree under binary node `b`, collapsed on its own: its root is node 0.
+fn collapse_subtree(input: Input<'_>, b: u32) -> Wide {
+    let mut c = Collapser::new(input);
+    c.out.nodes.push(WideNode::EMPTY);
+    c.work.push((b, 0));
+    while let Some((b, w)) = c.work.pop() {
+        c.fill(b, w);
+    }
+    c.out
+}
+
+/// `out` with the collapsed `parts` of its `pending` subtrees put in place.
+///
+/// Each part's root fills the node reserved for it; its other nodes are
+/// appended, so its node `k >= 1` lands at `base + k - 1`, and its blocks at
+/// `block_base` on. The copies are made in parallel, straight into place.
+fn append(mut out: Wide, parts: &[Wide], pending: &[(u32, u32)]) -> Wide {
+    use rayon::prelude::*;
     let (mut base, mut block_base) = (out.nodes.len(), out.blocks.len());
     let mut bases = Vec::with_capacity(parts.len());
-    for part in &parts {
+    for part in parts {
         bases.push((base as u32, block_base as u32));
         base += part.nodes.len() - 1;
         block_base += part.blocks.len();
     }
-    for ((part, &(_, w)), &(base, block_base)) in parts.iter().zip(&pending).zip(&bases) {
+    for ((part, &(_, w)), &(base, block_base)) in parts.iter().zip(pending).zip(&bases) {
         out.nodes[w as usize] = rebased(part.nodes[0], base, block_base);
     }
     let (nodes, blocks) = (out.nodes.len(), out.blocks.len());
@@ -270,64 +295,74 @@ impl<'a> Collapser<'a> {
 
     /// Fills wide node `w` from binary inner node `b`.
     fn fill(&mut self, b: u32, w: u32) {
+        let kids = self.open_up(b);
+        self.place(w, &kids);
+    }
+
+    /// The children of binary inner node `b` for one wide node: its two children,
+    /// opened while there are slots (see [`Kids`]).
+    fn open_up(&self, b: u32) -> Kids {
         let nodes = &self.input.bvh2.nodes;
         let first = nodes[b as usize].first_index;
-        let mut kids = [first, first + 1, 0, 0, 0, 0, 0, 0];
-        let mut open = [
-            self.opens(first),
-            self.opens(first + 1),
-            false,
-            false,
-            false,
-            false,
-            false,
-            false,
-        ];
-        let mut n = 2;
-        let leaves = |k: u32| self.input.leaves[k as usize] as usize;
-        // Which child to open next: the largest by surface area among those `fits`
-        // allows. Opening one takes one more slot.
-        let pick = |kids: &[u32; 8], open: &[bool; 8], n: usize, fits: &dyn Fn(u32) -> bool| {
-            let mut best: Option<(usize, f32)> = None;
-            for i in 0..n {
-                if open[i] && fits(kids[i]) {
-                    let area = nodes[kids[i] as usize].aabb.half_area();
-                    if best.is_none_or(|(_, a)| area > a) {
-                        best = Some((i, area));
-                    }
-                }
-            }
-            best.map(|(i, _)| i)
+        let mut kids = Kids {
+            ids: [first, first + 1, 0, 0, 0, 0, 0, 0],
+            open: [false; 8],
+            n: 2,
         };
+        kids.open[..2].copy_from_slice(&[self.opens(first), self.opens(first + 1)]);
+        let leaves = |k: u32| self.input.leaves[k as usize] as usize;
         // Children that would make a bottom node (at most eight leaves) are kept
         // whole while a larger one can be opened, so bottom nodes come out full
         // instead of many nodes of two or three leaves; then any child whose
         // leaves all fit in the free slots is inlined. A node over at most eight
         // leaves thus holds them all.
-        while n < 8 {
-            let free = 8 - n;
-            let i = pick(&kids, &open, n, &|k| leaves(k) > 8)
-                .or_else(|| pick(&kids, &open, n, &|k| leaves(k) <= free + 1));
+        while kids.n < 8 {
+            let free = 8 - kids.n;
+            let i = self
+                .largest_open(&kids, &|k| leaves(k) > 8)
+                .or_else(|| self.largest_open(&kids, &|k| leaves(k) <= free + 1));
             let Some(i) = i else { break };
-            let k = nodes[kids[i] as usize].first_index;
-            kids[i] = k;
-            kids[n] = k + 1;
-            open[i] = self.opens(k);
-            open[n] = self.opens(k + 1);
-            n += 1;
+            let (k, n) = (nodes[kids.ids[i] as usize].first_index, kids.n);
+            (kids.ids[i], kids.ids[n]) = (k, k + 1);
+            (kids.open[i], kids.open[n]) = (self.opens(k), self.opens(k + 1));
+            kids.n += 1;
         }
-        // Slot order is the order `any` takes children in (see `Bvh::any`): leaves
-        // first, where a hit ends the walk at once, then larger boxes, which more
-        // rays cross. Closest hits and the nodes' contents do not depend on it.
-        // (A leaf too large for one count field becomes an inner node of leaves,
-        // but keeps its leaf's place.)
+        kids
+    }
+
+    /// Which child to open next: the largest by surface area among the openable
+    /// ones that `fits` allows (the first of equal ones).
+    fn largest_open(&self, kids: &Kids, fits: &dyn Fn(u32) -> bool) -> Option<usize> {
+        let nodes = &self.input.bvh2.nodes;
+        let mut best: Option<(usize, f32)> = None;
+        for i in 0..kids.n {
+            if kids.open[i] && fits(kids.ids[i]) {
+                let area = nodes[kids.ids[i] as usize].aabb.half_area();
+                if best.is_none_or(|(_, a)| area > a) {
+                    best = Some((i, area));
+                }
+            }
+        }
+        best.map(|(i, _)| i)
+    }
+
+    /// Puts `kids` into wide node `w` in slot order, queueing the inner ones.
+    ///
+    /// Slot order is the order `any` takes children in (see `Bvh::any`): leaves
+    /// first, where a hit ends the walk at once, then larger boxes, which more
+    /// rays cross. Closest hits and the nodes' contents do not depend on it.
+    /// (A leaf too large for one count field becomes an inner node of leaves,
+    /// but keeps its leaf's place.)
+    fn place(&mut self, w: u32, kids: &Kids) {
+        let nodes = &self.input.bvh2.nodes;
+        let (n, open) = (kids.n, &kids.open);
         let mut order: [usize; 8] = std::array::from_fn(|i| i);
         order[..n].sort_by(|&x, &y| {
-            let area = |i: usize| nodes[kids[i] as usize].aabb.half_area();
+            let area = |i: usize| nodes[kids.ids[i] as usize].aabb.half_area();
             open[x].cmp(&open[y]).then(area(y).total_cmp(&area(x)))
         });
         for (slot, &i) in order[..n].iter().enumerate() {
-            let k = kids[i];
+            let k = kids.ids[i];
             let child = if open[i] {
                 let c = self.out.nodes.len() as u32;
                 self.out.nodes.push(WideNode::EMPTY);

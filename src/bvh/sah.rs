@@ -216,7 +216,7 @@ fn subtree(
 /// non-empty parts.
 fn split(part: Part, median: bool) -> (Part, Part) {
     let Part {
-        mut prims,
+        prims,
         centres: Centres { lo, hi },
         ..
     } = part;
@@ -225,99 +225,152 @@ fn split(part: Part, median: bool) -> (Part, Part) {
         return prims.halves(n / 2);
     }
     if median {
-        let axis = (hi - lo).max_position();
-        let mid = n / 2;
-        let mut order: Vec<u32> = (0..n as u32).collect();
-        order.select_nth_unstable_by(mid, |&p, &q| {
-            let (bp, bq) = (&prims.boxes[p as usize], &prims.boxes[q as usize]);
-            centre2(bp)[axis]
-                .total_cmp(&centre2(bq)[axis])
-                .then(prims.ids[p as usize].cmp(&prims.ids[q as usize]))
-        });
-        let boxes: Vec<Aabb> = order.iter().map(|&i| prims.boxes[i as usize]).collect();
-        let ids: Vec<u32> = order.iter().map(|&i| prims.ids[i as usize]).collect();
-        prims.boxes.copy_from_slice(&boxes);
-        prims.ids.copy_from_slice(&ids);
-        return prims.halves(mid);
+        return median_split(prims, (hi - lo).max_position());
     }
-    // Per axis: bin scale (0 for an axis with no extent), counts and boxes; one
-    // pass over the primitives fills all three.
-    let extent = hi - lo;
-    let scale: [f32; 3] = std::array::from_fn(|a| {
-        if extent[a] > 0.0 && extent[a].is_finite() {
-            BINS as f32 / extent[a]
-        } else {
-            0.0
-        }
+    let bins = Bins::fill(&prims, lo, hi);
+    match bins.cheapest() {
+        Some(cut) => partition(prims, &bins, cut),
+        // No axis separates the centroids: halves in the order given.
+        None => prims.halves(n / 2),
+    }
+}
+
+/// `prims` split in halves at the centroid median along `axis` (ties by id).
+fn median_split(prims: View, axis: usize) -> (Part, Part) {
+    let mid = prims.len() / 2;
+    let mut order: Vec<u32> = (0..prims.len() as u32).collect();
+    order.select_nth_unstable_by(mid, |&p, &q| {
+        let (bp, bq) = (&prims.boxes[p as usize], &prims.boxes[q as usize]);
+        centre2(bp)[axis]
+            .total_cmp(&centre2(bq)[axis])
+            .then(prims.ids[p as usize].cmp(&prims.ids[q as usize]))
     });
-    let mut count = [[0u32; BINS]; 3];
-    let mut boxes = [[Aabb::empty(); BINS]; 3];
-    let scale = Vec3A::from_array(scale);
-    for b in prims.boxes.iter() {
-        let k = bins(centre2(b), lo, scale);
-        for a in 0..3 {
-            count[a][k[a]] += 1;
-            boxes[a][k[a]] = boxes[a][k[a]].union(b);
+    let boxes: Vec<Aabb> = order.iter().map(|&i| prims.boxes[i as usize]).collect();
+    let ids: Vec<u32> = order.iter().map(|&i| prims.ids[i as usize]).collect();
+    prims.boxes.copy_from_slice(&boxes);
+    prims.ids.copy_from_slice(&ids);
+    prims.halves(mid)
+}
+
+/// A part's primitives binned by centre along each axis: per axis the bin scale
+/// (0 for an axis with no extent), and each bin's count and box.
+struct Bins {
+    lo: Vec3A,
+    scale: Vec3A,
+    count: [[u32; BINS]; 3],
+    boxes: [[Aabb; BINS]; 3],
+}
+
+/// A split between bins: the primitives of axis `axis`'s bins `..=bin` go left;
+/// with both sides' boxes.
+struct Cut {
+    axis: usize,
+    bin: usize,
+    left: Aabb,
+    right: Aabb,
+}
+
+impl Bins {
+    /// One pass over `prims` (centres within `lo..=hi`) fills all three axes.
+    fn fill(prims: &View, lo: Vec3A, hi: Vec3A) -> Bins {
+        let extent = hi - lo;
+        let scale: [f32; 3] = std::array::from_fn(|a| {
+            if extent[a] > 0.0 && extent[a].is_finite() {
+                BINS as f32 / extent[a]
+            } else {
+                0.0
+            }
+        });
+        let mut count = [[0u32; BINS]; 3];
+        let mut boxes = [[Aabb::empty(); BINS]; 3];
+        let scale = Vec3A::from_array(scale);
+        for b in prims.boxes.iter() {
+            let k = bins(centre2(b), lo, scale);
+            for a in 0..3 {
+                count[a][k[a]] += 1;
+                boxes[a][k[a]] = boxes[a][k[a]].union(b);
+            }
+        }
+        Bins {
+            lo,
+            scale,
+            count,
+            boxes,
         }
     }
-    // Cost, axis, bin of the best split so far, with both sides' boxes.
-    let mut best: Option<(f32, usize, usize, Aabb, Aabb)> = None;
-    for a in (0..3).filter(|&a| scale[a] > 0.0) {
+
+    /// The split with the lowest surface-area cost (the first of equal ones, axes
+    /// in order), if some axis has primitives on both sides of a bin boundary.
+    fn cheapest(&self) -> Option<Cut> {
+        let mut best: Option<(f32, Cut)> = None;
+        for a in (0..3).filter(|&a| self.scale[a] > 0.0) {
+            let (right, right_n) = self.suffixes(a);
+            let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
+            for k in 0..BINS - 1 {
+                acc = acc.union(&self.boxes[a][k]);
+                acc_n += self.count[a][k];
+                if acc_n == 0 || right_n[k + 1] == 0 {
+                    continue;
+                }
+                let cost = acc.half_area() * acc_n as f32
+                    + right[k + 1].half_area() * right_n[k + 1] as f32;
+                if best.as_ref().is_none_or(|(c, _)| cost < *c) {
+                    let cut = Cut {
+                        axis: a,
+                        bin: k,
+                        left: acc,
+                        right: right[k + 1],
+                    };
+                    best = Some((cost, cut));
+                }
+            }
+        }
+        best.map(|(_, cut)| cut)
+    }
+
+    /// Per bin `k >= 1` of axis `a`: the box and count of bins `k..`.
+    fn suffixes(&self, a: usize) -> ([Aabb; BINS], [u32; BINS]) {
         let mut right = [Aabb::empty(); BINS];
         let mut right_n = [0u32; BINS];
         let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
         for k in (1..BINS).rev() {
-            acc = acc.union(&boxes[a][k]);
-            acc_n += count[a][k];
+            acc = acc.union(&self.boxes[a][k]);
+            acc_n += self.count[a][k];
             right[k] = acc;
             right_n[k] = acc_n;
         }
-        let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
-        for k in 0..BINS - 1 {
-            acc = acc.union(&boxes[a][k]);
-            acc_n += count[a][k];
-            if acc_n == 0 || right_n[k + 1] == 0 {
-                continue;
-            }
-            let cost =
-                acc.half_area() * acc_n as f32 + right[k + 1].half_area() * right_n[k + 1] as f32;
-            if best.as_ref().is_none_or(|(c, ..)| cost < *c) {
-                best = Some((cost, a, k, acc, right[k + 1]));
-            }
+        (right, right_n)
+    }
+}
+
+/// `prims` partitioned in place by `cut` (bins of `binned`), the sides' centre bounds gathered on
+/// the way.
+fn partition<'a>(mut prims: View<'a>, binned: &Bins, cut: Cut) -> (Part<'a>, Part<'a>) {
+    let (mut left_c, mut right_c) = (Centres::EMPTY, Centres::EMPTY);
+    let mut i = 0;
+    for j in 0..prims.len() {
+        let c = centre2(&prims.boxes[j]);
+        if bins(c, binned.lo, binned.scale)[cut.axis] <= cut.bin {
+            prims.swap(i, j);
+            i += 1;
+            left_c = left_c.grow(c);
+        } else {
+            right_c = right_c.grow(c);
         }
     }
-    match best {
-        Some((_, a, k, left_box, right_box)) => {
-            // The sides' centre bounds are gathered on the way.
-            let (mut left_c, mut right_c) = (Centres::EMPTY, Centres::EMPTY);
-            let mut i = 0;
-            for j in 0..n {
-                let c = centre2(&prims.boxes[j]);
-                if bins(c, lo, scale)[a] <= k {
-                    prims.swap(i, j);
-                    i += 1;
-                    left_c = left_c.grow(c);
-                } else {
-                    right_c = right_c.grow(c);
-                }
-            }
-            let (l, r) = prims.split_at(i);
-            (
-                Part {
-                    prims: l,
-                    bounds: left_box,
-                    centres: left_c,
-                },
-                Part {
-                    prims: r,
-                    bounds: right_box,
-                    centres: right_c,
-                },
-            )
-        }
-        // No axis separates the centroids: halves in the order given.
-        None => prims.halves(n / 2),
-    }
+    let (l, r) = prims.split_at(i);
+    (
+        Part {
+            prims: l,
+            bounds: cut.left,
+            centres: left_c,
+        },
+        Part {
+            prims: r,
+            bounds: cut.right,
+            centres: right_c,
+        },
+    )
 }
 
 /// The bin of a (doubled) centre `c` on each axis: `(c - lo) · scale`, at most
