@@ -35,10 +35,10 @@ pub enum BuildQuality {
 impl BuildQuality {
     /// Resolves `Auto` for an expected number of rays and triangles.
     pub fn resolve(self, rays: Option<u64>, triangles: usize) -> BuildQuality {
-        // `high` (SAH) traces faster than `fastest` but takes longer to build, and
-        // traces faster than `fast` at a similar build cost; so `fastest` pays
-        // unless the rays outnumber the triangles several times, and without a ray
-        // count (a pipe) `high` bounds the loss either way.
+        // `high` (SAH) traces faster than `fastest` but builds more slowly, and
+        // beats `fast` on both; so `fastest` wins unless the rays outnumber the
+        // triangles several times (four rays per triangle here), and without a
+        // ray count (a pipe) `high` bounds the loss either way.
         match (self, rays) {
             (BuildQuality::Auto, Some(n)) if n < (triangles as u64).saturating_mul(4) => {
                 BuildQuality::Fastest

@@ -227,7 +227,8 @@ fn split(part: Part, median: bool) -> (Part, Part) {
     if median {
         return median_split(prims, (hi - lo).max_position());
     }
-    let bins = Bins::fill(&prims, lo, hi);
+    let mut bins = Bins::new(lo, hi);
+    bins.fill(&prims);
     match bins.cheapest() {
         Some(cut) => partition(prims, &bins, cut),
         // No axis separates the centroids: halves in the order given.
@@ -271,8 +272,9 @@ struct Cut {
 }
 
 impl Bins {
-    /// One pass over `prims` (centres within `lo..=hi`) fills all three axes.
-    fn fill(prims: &View, lo: Vec3A, hi: Vec3A) -> Bins {
+    /// Empty bins for centres within `lo..=hi`.
+    #[inline(always)]
+    fn new(lo: Vec3A, hi: Vec3A) -> Bins {
         let extent = hi - lo;
         let scale: [f32; 3] = std::array::from_fn(|a| {
             if extent[a] > 0.0 && extent[a].is_finite() {
@@ -281,30 +283,42 @@ impl Bins {
                 0.0
             }
         });
-        let mut count = [[0u32; BINS]; 3];
-        let mut boxes = [[Aabb::empty(); BINS]; 3];
-        let scale = Vec3A::from_array(scale);
-        for b in prims.boxes.iter() {
-            let k = bins(centre2(b), lo, scale);
-            for a in 0..3 {
-                count[a][k[a]] += 1;
-                boxes[a][k[a]] = boxes[a][k[a]].union(b);
-            }
-        }
         Bins {
             lo,
-            scale,
-            count,
-            boxes,
+            scale: Vec3A::from_array(scale),
+            count: [[0u32; BINS]; 3],
+            boxes: [[Aabb::empty(); BINS]; 3],
+        }
+    }
+
+    /// One pass over `prims` fills all three axes.
+    #[inline(always)]
+    fn fill(&mut self, prims: &View) {
+        for b in prims.boxes.iter() {
+            let k = bins(centre2(b), self.lo, self.scale);
+            for a in 0..3 {
+                self.count[a][k[a]] += 1;
+                self.boxes[a][k[a]] = self.boxes[a][k[a]].union(b);
+            }
         }
     }
 
     /// The split with the lowest surface-area cost (the first of equal ones, axes
     /// in order), if some axis has primitives on both sides of a bin boundary.
+    #[inline(always)]
     fn cheapest(&self) -> Option<Cut> {
         let mut best: Option<(f32, Cut)> = None;
         for a in (0..3).filter(|&a| self.scale[a] > 0.0) {
-            let (right, right_n) = self.suffixes(a);
+            // Per bin `k >= 1`: the box and count of bins `k..`.
+            let mut right = [Aabb::empty(); BINS];
+            let mut right_n = [0u32; BINS];
+            let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
+            for k in (1..BINS).rev() {
+                acc = acc.union(&self.boxes[a][k]);
+                acc_n += self.count[a][k];
+                right[k] = acc;
+                right_n[k] = acc_n;
+            }
             let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
             for k in 0..BINS - 1 {
                 acc = acc.union(&self.boxes[a][k]);
@@ -315,36 +329,26 @@ impl Bins {
                 let cost = acc.half_area() * acc_n as f32
                     + right[k + 1].half_area() * right_n[k + 1] as f32;
                 if best.as_ref().is_none_or(|(c, _)| cost < *c) {
-                    let cut = Cut {
-                        axis: a,
-                        bin: k,
-                        left: acc,
-                        right: right[k + 1],
-                    };
-                    best = Some((cost, cut));
+                    let (left, right) = (acc, right[k + 1]);
+                    best = Some((
+                        cost,
+                        Cut {
+                            axis: a,
+                            bin: k,
+                            left,
+                            right,
+                        },
+                    ));
                 }
             }
         }
         best.map(|(_, cut)| cut)
     }
-
-    /// Per bin `k >= 1` of axis `a`: the box and count of bins `k..`.
-    fn suffixes(&self, a: usize) -> ([Aabb; BINS], [u32; BINS]) {
-        let mut right = [Aabb::empty(); BINS];
-        let mut right_n = [0u32; BINS];
-        let (mut acc, mut acc_n) = (Aabb::empty(), 0u32);
-        for k in (1..BINS).rev() {
-            acc = acc.union(&self.boxes[a][k]);
-            acc_n += self.count[a][k];
-            right[k] = acc;
-            right_n[k] = acc_n;
-        }
-        (right, right_n)
-    }
 }
 
 /// `prims` partitioned in place by `cut` (bins of `binned`), the sides' centre bounds gathered on
 /// the way.
+#[inline(always)]
 fn partition<'a>(mut prims: View<'a>, binned: &Bins, cut: Cut) -> (Part<'a>, Part<'a>) {
     let (mut left_c, mut right_c) = (Centres::EMPTY, Centres::EMPTY);
     let mut i = 0;
