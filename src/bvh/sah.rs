@@ -296,9 +296,9 @@ impl Bins {
     fn fill(&mut self, prims: &View) {
         for b in prims.boxes.iter() {
             let k = bins(centre2(b), self.lo, self.scale);
-            for a in 0..3 {
-                self.count[a][k[a]] += 1;
-                self.boxes[a][k[a]] = self.boxes[a][k[a]].union(b);
+            for (a, &ka) in k.iter().enumerate() {
+                self.count[a][ka] += 1;
+                self.boxes[a][ka] = self.boxes[a][ka].union(b);
             }
         }
     }
