@@ -10,6 +10,7 @@
 
 pub mod gltf;
 pub mod obj;
+pub mod triangulate;
 
 use glam::Vec3;
 use std::path::Path;

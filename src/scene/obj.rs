@@ -7,12 +7,15 @@
 //! blanked (lines and points are counted, not triangulated). The clean-up runs in
 //! parallel over blocks of whole lines, and a file that needs no change is handed
 //! to tobj as read, without a copy. tobj then parses with
-//! `triangulate: false`, and raypick fans each polygon itself so every triangle keeps
-//! the id of the face it came from. Objects and groups become meshes (a `usemtl`
+//! `triangulate: false`, and raypick triangulates each polygon itself
+//! ([`super::triangulate`]: the fan from the first corner where that is right, ear
+//! clipping for concave and keyhole faces) so every triangle keeps the id of the face
+//! it came from. Objects and groups become meshes (a `usemtl`
 //! switch inside a group stays in the same mesh). A missing .mtl is a warning.
 //! When tobj still rejects the text, the first line it rejects is found by bisection
 //! so the message can say `file.obj:17: ...`.
 
+use super::triangulate::Triangulator;
 use super::{Attribute, AttributeKind, NONE, Part, Scene, TriangleSource};
 use crate::Error;
 use glam::Vec3;
@@ -436,7 +439,7 @@ fn clean_block(text: &str, strip_colours: bool) -> Block {
     b
 }
 
-/// Fans tobj's polygons into the scene, one part per (mesh, material).
+/// Triangulates tobj's polygons into the scene, one part per (mesh, material).
 fn build(scene: &mut Scene, models: &[tobj::Model], faces: &[[bool; 2]]) {
     let mut next_face = 0usize;
     let mut normal = Attribute::new("normal", AttributeKind::Normal, 3);
@@ -445,6 +448,9 @@ fn build(scene: &mut Scene, models: &[tobj::Model], faces: &[[bool; 2]]) {
     let mut part_of: HashMap<(u32, u32), u32> = HashMap::new();
     let mut mesh: u32 = 0;
     let mut face_in_mesh: u32 = 0;
+    let mut triangulator = Triangulator::default();
+    let mut polygon: Vec<Vec3> = Vec::new();
+    let mut tris: Vec<[usize; 3]> = Vec::new();
     for (i, model) in models.iter().enumerate() {
         if i > 0 && model.name != models[i - 1].name {
             mesh += 1;
@@ -530,18 +536,22 @@ fn build(scene: &mut Scene, models: &[tobj::Model], faces: &[[bool; 2]]) {
                 continue;
             }
             let idx = &m.indices[corners.clone()];
-            for k in 1..n - 1 {
-                let fan = [corners.start, corners.start + k, corners.start + k + 1];
-                scene
-                    .triangles
-                    .push([pos(idx[0]), pos(idx[k]), pos(idx[k + 1])]);
+            polygon.clear();
+            polygon.extend(idx.iter().map(|&i| pos(i)));
+            tris.clear();
+            triangulator.triangulate(&polygon, &mut tris);
+            // n - 2 triangles on the polygon's corners: each keeps the face id, and
+            // its corners index the face's corners in tobj's per-corner arrays.
+            for &tri in &tris {
+                scene.triangles.push(tri.map(|k| polygon[k]));
                 scene.sources.push(TriangleSource {
                     part,
                     face: face_in_mesh,
                 });
+                let at = tri.map(|k| corners.start + k);
                 let corner = |on: bool, ix: &[u32], base: u32| {
                     if on {
-                        fan.map(|c| base + ix[c])
+                        at.map(|c| base + ix[c])
                     } else {
                         [NONE; 3]
                     }
