@@ -26,23 +26,27 @@
 //!   the triangles cover it exactly: each has non-negative area in the projection
 //!   (counter-clockwise about Newell's normal, the polygon's own orientation, so front
 //!   and back stay as the face had them), none overlaps another, and their areas sum
-//!   to the polygon's. Triangles of zero area may come out (a collinear corner cut
+//!   to the polygon's (the rare exception, see Method, is reported as
+//!   [`Method::Forced`]). Triangles of zero area may come out (a collinear corner cut
 //!   off, a bridge closed up); the scene flags them as never hit.
 //! - It never panics and never loops: each step either cuts a corner off or moves on,
 //!   a full round without a cut relaxes the rules (see below), and the work is capped
 //!   at [`BUDGET_BASE`] + [`BUDGET_PER_CORNER`] units per corner (a unit is a queue
 //!   entry, tree node or corner looked at: tens of nanoseconds), so the time is
 //!   linear in the corners however hostile they are. 100,000 random corners give up
-//!   after about 0.4 s in a release build; a 100,000-corner keyhole ring uses half
-//!   its budget, a 100,000-corner star a quarter.
+//!   after about 0.4 s in a release build; a 100,000-corner keyhole ring or star
+//!   uses under a third of its budget (about 0.1 s).
 //!
 //! # Method
 //!
-//! The fan is checked first (linear time). Ear clipping keeps the outline as a
-//! doubly linked ring and a queue of corners to try; a convex corner is cut off when
-//! no part of the outline enters its triangle, found with a k-d tree over the
-//! corners (boxes per subtree, counts of corners not yet cut off). Orientation tests
-//! run in f64 with a tolerance of a few ulps of the polygon's extent squared.
+//! The fan is checked first, in 3D and linear time. Ear clipping keeps the outline as
+//! a doubly linked ring and a queue of corners to try; a convex corner is cut off
+//! when no edge of the outline enters its triangle, found with a k-d tree over the
+//! corners and their edges (a box per subtree, counts of corners not yet cut off).
+//! Orientation tests run in f64 with a tolerance of a few ulps of the polygon's
+//! extent squared. A weakly simple outline can still leave no ear on its ring (a hole
+//! sharing a corner and an edge with the outer boundary); then the rules relax as for
+//! self-crossing ones.
 //!
 //! # Degenerate input
 //!
@@ -74,7 +78,7 @@ use std::f64::consts::TAU;
 /// Work units any polygon may use.
 pub const BUDGET_BASE: usize = 1 << 20;
 /// Work units per corner on top of [`BUDGET_BASE`].
-pub const BUDGET_PER_CORNER: usize = 128;
+pub const BUDGET_PER_CORNER: usize = 256;
 
 /// How a polygon was triangulated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -119,23 +123,34 @@ pub struct Triangulator {
     work: usize,
 }
 
-/// A 2D k-d tree over the corners, stored implicitly: the corners of a subtree are
-/// `order[lo..hi]`; unless it is a leaf (at most [`LEAF`] corners) its root is
-/// `order[mid]` with `mid = (lo + hi) / 2`, the median along the wider side of its
-/// box `bounds[mid]`, with the left subtree in `lo..mid` and the right in
-/// `mid + 1..hi`. `live[mid]` counts the subtree's corners not yet cut off, so
-/// searches skip emptied subtrees.
+/// A 2D k-d tree over the corners, each standing for its edge to the next corner,
+/// stored implicitly: the corners of a subtree are `order[lo..hi]`; unless it is a
+/// leaf (at most [`LEAF`] corners) its root is `order[mid]` with
+/// `mid = (lo + hi) / 2`, the median along the wider side of the corners' box, with
+/// the left subtree in `lo..mid` and the right in `mid + 1..hi`. `bounds[mid]` holds
+/// a box round the subtree's edges (grown when an edge changes), `live[mid]` counts
+/// the subtree's corners not yet cut off, so searches skip emptied subtrees.
 #[derive(Debug, Default)]
 struct KdTree {
     order: Vec<usize>,
     /// Where each corner is in `order`.
     at: Vec<usize>,
-    /// Per subtree root, the box of its corners (which stays a box round those not
-    /// yet cut off).
+    /// Per subtree root, a box round the edges from its corners.
     bounds: Vec<[[f64; 2]; 2]>,
     live: Vec<u32>,
     /// Search stack of subtrees, as `lo..hi`.
     stack: Vec<(usize, usize)>,
+}
+
+/// What a corner near a candidate ear says about it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Seen {
+    /// Nothing: outside, or on the boundary with its edges outside.
+    Clear,
+    /// The outline enters the triangle there: not an ear.
+    Blocks,
+    /// On the boundary with an edge along a side: the winding decides.
+    Along,
 }
 
 /// What cutting off a corner would do.
@@ -165,39 +180,23 @@ impl Triangulator {
             }
             _ => {}
         }
-        let method = if !self.project(points) {
-            Method::DegenerateFan
-        } else if self.fan_is_exact() {
-            Method::Fan
-        } else {
-            return self.clip_ears(out);
+        let Some(normal) = newell(points) else {
+            fan(n, out);
+            return Method::DegenerateFan;
         };
-        fan(n, out);
-        method
+        if fan_is_exact(points, normal) {
+            fan(n, out);
+            return Method::Fan;
+        }
+        self.project(points, normal);
+        self.clip_ears(out)
     }
 
-    /// Projects the corners onto the plane perpendicular to Newell's normal, with the
-    /// 2D orientation matching the normal's. False when there is no such plane (a
-    /// non-finite coordinate, or zero area).
-    fn project(&mut self, points: &[Vec3]) -> bool {
-        if !points.iter().all(|p| p.is_finite()) {
-            return false;
-        }
-        // Relative to the first corner: exact in f64 (f32 differences are), and a
-        // polygon in an axis plane gets an exactly axis-aligned normal and basis, so
-        // its projected coordinates are its own.
-        let o = points[0].as_dvec3();
-        let q = |i: usize| points[i].as_dvec3() - o;
-        let n = points.len();
-        let mut normal = DVec3::ZERO;
-        for i in 1..n - 1 {
-            normal += q(i).cross(q(i + 1));
-        }
-        let len = normal.length();
-        if !(len > 0.0 && len.is_finite()) {
-            return false;
-        }
-        let normal = normal / len;
+    /// Projects the corners onto the plane perpendicular to `normal` (unit length),
+    /// with the 2D orientation matching the normal's.
+    fn project(&mut self, points: &[Vec3], normal: DVec3) {
+        // A polygon in an axis plane gets an exactly axis-aligned basis, so its
+        // projected coordinates are its own (relative to the first corner).
         let seed = match normal.abs().max_position() {
             0 => DVec3::Y,
             1 => DVec3::Z,
@@ -205,45 +204,17 @@ impl Triangulator {
         };
         let u = (seed - normal * seed.dot(normal)).normalize();
         let v = normal.cross(u);
+        let o = points[0].as_dvec3();
         self.p.clear();
-        self.p.extend((0..n).map(|i| {
-            let d = q(i);
+        self.p.extend(points.iter().map(|p| {
+            let d = p.as_dvec3() - o;
             [d.dot(u), d.dot(v)]
         }));
-        let (lo, hi) = bounds(&self.p, 0..n);
+        let (lo, hi) = bounds(&self.p, 0..points.len());
         let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
         // Rounding in the projection and in an orientation is a few ulps of the
         // extent squared; this is well above it and far below any visible feature.
         self.eps = 64.0 * f64::EPSILON * extent * extent;
-        true
-    }
-
-    /// Whether the fan from corner 0 covers the projected polygon exactly: every fan
-    /// triangle turns left (or is flat), and together they sweep at most one turn
-    /// around corner 0, so they are disjoint and fill the polygon. Corners that repeat
-    /// corner 0's position, other than its neighbours, break the sweep and fail.
-    fn fan_is_exact(&self) -> bool {
-        // Sines of -1e-6 count as flat: convex polygons whose straight runs are only
-        // straight up to f32 rounding keep the fan (overlaps of a micro-radian).
-        const SLACK: f64 = 1e-6;
-        let p = &self.p;
-        let n = p.len();
-        let o = p[0];
-        let mut sweep = 0.0;
-        for k in 1..n - 1 {
-            let a = sub(p[k], o);
-            let b = sub(p[k + 1], o);
-            if k >= 2 && a == [0.0, 0.0] {
-                return false;
-            }
-            let cross = cross(a, b);
-            let dot = a[0] * b[0] + a[1] * b[1];
-            if cross < -(SLACK * norm(a) * norm(b) + self.eps) {
-                return false;
-            }
-            sweep += cross.atan2(dot);
-        }
-        sweep <= TAU + SLACK
     }
 
     fn turn(&self, a: usize, b: usize, c: usize) -> Turn {
@@ -263,8 +234,8 @@ impl Triangulator {
         }
     }
 
-    /// Ear clipping over a doubly linked ring, with a k-d tree to find the corners
-    /// near a candidate ear and a queue of corners to look at.
+    /// Ear clipping over a doubly linked ring, with a k-d tree to find the edges near
+    /// a candidate ear and a queue of corners to look at.
     ///
     /// The queue starts with every corner in order. A corner that is not an ear
     /// leaves it; cutting one off sends both neighbours (whose triangles changed) to
@@ -346,6 +317,7 @@ impl Triangulator {
                 self.prev[c] = a;
                 self.removed[b] = true;
                 self.tree.remove(b);
+                self.tree.grow(a, self.p[c]);
                 live -= 1;
                 self.enqueue(a);
                 self.enqueue(c);
@@ -354,7 +326,13 @@ impl Triangulator {
                 cut_this_round = true;
             }
         }
-        out.push([self.prev[last], last, self.next[last]]);
+        let (a, c) = (self.prev[last], self.next[last]);
+        out.push([a, last, c]);
+        // What is left of a polygon that only touches itself cannot wind backwards;
+        // of one that crosses itself, it can.
+        if self.turn(a, last, c) == Turn::Reflex {
+            forced = true;
+        }
         if forced { Method::Forced } else { Method::Ears }
     }
 
@@ -364,12 +342,13 @@ impl Triangulator {
         self.queue.push_back((v, self.stamp[v]));
     }
 
-    /// Whether corner `b` (between `a` and `c`, turning left) is an ear: no part of
-    /// the outline enters the inside of triangle `a b c`. A corner strictly inside
-    /// blocks it; a corner on its boundary (on a side, or at the position of one of
-    /// its corners, as keyhole bridges and self-touching outlines have) blocks it when
-    /// one of that corner's edges heads into the triangle. With `relaxed`, only
-    /// corners strictly inside block.
+    /// Whether corner `b` (between `a` and `c`, turning left) is an ear: no edge of
+    /// the outline other than `a b` and `b c` enters the inside of triangle `a b c`
+    /// (edges that only touch it, at a corner or along a side, as keyhole bridges
+    /// and self-touching outlines do, are fine), and the outline winds round its
+    /// inside at least once. The winding follows from the local picture unless an
+    /// edge runs along `a b` or `b c`; then it is counted at the centroid. With
+    /// `relaxed`, only corners strictly inside block.
     fn is_ear(&mut self, a: usize, b: usize, c: usize, relaxed: bool) -> bool {
         let t = [self.p[a], self.p[b], self.p[c]];
         let eps = self.eps;
@@ -390,68 +369,112 @@ impl Triangulator {
             }
             false
         };
+        // How far inside each side a point is (times the side's length).
+        let depth = |q: [f64; 2]| [0, 1, 2].map(|i| cross(sides[i], sub(q, t[i])));
         let Triangulator {
             p,
-            prev,
             next,
             removed,
             tree,
             work,
             ..
         } = self;
-        // Whether corner `v` keeps the triangle from being an ear.
-        let blocks = |v: usize| {
-            if removed[v] || v == a || v == b || v == c {
-                return false;
+        // What the edge from corner `v` to the next says about the ear.
+        let edge = |v: usize| {
+            if removed[v] || v == a || v == b {
+                return Seen::Clear;
             }
-            let pv = p[v];
-            let mut s = [0.0; 3];
-            for i in 0..3 {
-                s[i] = sides[i][0] * (pv[1] - t[i][1]) - sides[i][1] * (pv[0] - t[i][0]);
-                if s[i] < -eps {
-                    return false;
-                }
-            }
-            if s[0] > eps && s[1] > eps && s[2] > eps {
-                return true;
-            }
+            let w = next[v];
+            let (dv, dw) = (depth(p[v]), depth(p[w]));
             if relaxed {
-                return false;
+                let inside = dv.iter().all(|&d| d > eps) && v != c;
+                return if inside { Seen::Blocks } else { Seen::Clear };
             }
-            // On the boundary: does one of v's edges head inside?
-            for q in [prev[v], next[v]] {
-                let e = sub(p[q], pv);
-                if e != [0.0, 0.0] && (0..3).all(|i| s[i] > eps || cross(sides[i], e) > eps) {
-                    return true;
+            // The part of the edge more than eps inside every side, as t in [0, 1].
+            let (mut t0, mut t1) = (0.0f64, 1.0f64);
+            for i in 0..3 {
+                let (f, g) = (dv[i] - eps, dw[i] - eps);
+                if f <= 0.0 && g <= 0.0 {
+                    t1 = -1.0;
+                    break;
+                }
+                if f < 0.0 {
+                    t0 = t0.max(f / (f - g));
+                } else if g < 0.0 {
+                    t1 = t1.min(f / (f - g));
                 }
             }
-            false
+            if t0 < t1 {
+                return Seen::Blocks;
+            }
+            // Along side a b or b c: on its line, overlapping it.
+            for i in 0..2 {
+                if dv[i].abs() <= eps && dw[i].abs() <= eps {
+                    let len2 = sides[i][0] * sides[i][0] + sides[i][1] * sides[i][1];
+                    let along = |q: [f64; 2]| {
+                        let d = sub(q, t[i]);
+                        (d[0] * sides[i][0] + d[1] * sides[i][1]) / len2
+                    };
+                    let (u, v) = (along(p[v]), along(p[w]));
+                    if u.max(v) > 0.0 && u.min(v) < 1.0 && u != v {
+                        return Seen::Along;
+                    }
+                }
+            }
+            Seen::Clear
         };
         let n = tree.order.len();
+        let mut doubt = false;
         tree.stack.clear();
         tree.stack.push((0, n));
         while let Some((lo, hi)) = tree.stack.pop() {
             *work = work.saturating_sub(1);
-            if hi - lo <= LEAF {
+            let (lo, hi) = if hi - lo <= LEAF {
                 *work = work.saturating_sub(hi - lo);
-                for k in lo..hi {
-                    if blocks(tree.order[k]) {
-                        return false;
-                    }
+                (lo, hi)
+            } else {
+                let mid = (lo + hi) / 2;
+                if tree.live[mid] == 0 || outside(&tree.bounds[mid]) {
+                    continue;
                 }
-                continue;
+                tree.stack.push((lo, mid));
+                tree.stack.push((mid + 1, hi));
+                (mid, mid + 1)
+            };
+            for k in lo..hi {
+                match edge(tree.order[k]) {
+                    Seen::Blocks => return false,
+                    Seen::Along => doubt = true,
+                    Seen::Clear => {}
+                }
             }
-            let mid = (lo + hi) / 2;
-            if tree.live[mid] == 0 || outside(&tree.bounds[mid]) {
-                continue;
-            }
-            if blocks(tree.order[mid]) {
-                return false;
-            }
-            tree.stack.push((lo, mid));
-            tree.stack.push((mid + 1, hi));
         }
-        true
+        // Nothing enters the triangle, so the outline winds round all of its inside
+        // the same number of times: once if nothing overlaps a b or b c (more would
+        // mean the outline overlaps itself), otherwise count it.
+        !doubt || self.winding_at(b, centroid(t)) >= 1
+    }
+
+    /// How many times the ring through corner `from` winds round point `x`.
+    fn winding_at(&mut self, from: usize, x: [f64; 2]) -> i64 {
+        let mut w = 0;
+        let mut i = from;
+        loop {
+            self.work = self.work.saturating_sub(1);
+            let j = self.next[i];
+            let (a, b) = (self.p[i], self.p[j]);
+            if a[1] <= x[1] {
+                if b[1] > x[1] && orient(a, b, x) > 0.0 {
+                    w += 1;
+                }
+            } else if b[1] <= x[1] && orient(a, b, x) < 0.0 {
+                w -= 1;
+            }
+            i = j;
+            if i == from {
+                return w;
+            }
+        }
     }
 }
 
@@ -480,7 +503,13 @@ impl KdTree {
             let mid = (lo + hi) / 2;
             self.order[lo..hi]
                 .select_nth_unstable_by(mid - lo, |&i, &j| p[i][d].total_cmp(&p[j][d]));
-            self.bounds[mid] = [bl, bh];
+            // The box of the edges from these corners to their successors.
+            let ends = self.order[lo..hi].iter().map(|&i| (i + 1) % n);
+            let (el, eh) = bounds(p, ends);
+            self.bounds[mid] = [
+                [bl[0].min(el[0]), bl[1].min(el[1])],
+                [bh[0].max(eh[0]), bh[1].max(eh[1])],
+            ];
             self.live[mid] = (hi - lo) as u32;
             self.stack.push((lo, mid));
             self.stack.push((mid + 1, hi));
@@ -489,6 +518,26 @@ impl KdTree {
         self.at.resize(n, 0);
         for (k, &i) in self.order.iter().enumerate() {
             self.at[i] = k;
+        }
+    }
+
+    /// Grows the boxes of the subtrees holding corner `v` round `q`, the new end of
+    /// its edge.
+    fn grow(&mut self, v: usize, q: [f64; 2]) {
+        let k = self.at[v];
+        let (mut lo, mut hi) = (0, self.order.len());
+        while hi - lo > LEAF {
+            let mid = (lo + hi) / 2;
+            let b = &mut self.bounds[mid];
+            for d in 0..2 {
+                b[0][d] = b[0][d].min(q[d]);
+                b[1][d] = b[1][d].max(q[d]);
+            }
+            match k.cmp(&mid) {
+                std::cmp::Ordering::Less => hi = mid,
+                std::cmp::Ordering::Greater => lo = mid + 1,
+                std::cmp::Ordering::Equal => break,
+            }
         }
     }
 
@@ -520,6 +569,68 @@ fn bounds(p: &[[f64; 2]], ids: impl IntoIterator<Item = usize>) -> ([f64; 2], [f
     (lo, hi)
 }
 
+/// Newell's normal of the polygon, unit length, or None when there is no plane: a
+/// non-finite coordinate, or zero area.
+fn newell(points: &[Vec3]) -> Option<DVec3> {
+    if !points.iter().all(|p| p.is_finite()) {
+        return None;
+    }
+    // Relative to the first corner: exact in f64 (f32 differences are), and a
+    // polygon in an axis plane gets an exactly axis-aligned normal.
+    let o = points[0].as_dvec3();
+    let mut normal = DVec3::ZERO;
+    let mut a = points[1].as_dvec3() - o;
+    for p in &points[2..] {
+        let b = p.as_dvec3() - o;
+        normal += a.cross(b);
+        a = b;
+    }
+    let len = normal.length();
+    (len > 0.0 && len.is_finite()).then(|| normal / len)
+}
+
+/// Whether the fan from corner 0 covers the polygon, projected along `normal` (unit
+/// length), exactly: every fan triangle turns left (or is flat), and together they
+/// sweep at most one turn around corner 0, so they are disjoint and fill the
+/// polygon. A corner other than its neighbours projected onto corner 0 breaks the
+/// sweep and fails. Computed in 3D, without projecting.
+fn fan_is_exact(points: &[Vec3], normal: DVec3) -> bool {
+    // Sines of -1e-6 count as flat: convex polygons whose straight runs are only
+    // straight up to f32 rounding keep the fan (overlaps of a micro-radian).
+    const SLACK: f64 = 1e-6;
+    let n = points.len();
+    let o = points[0].as_dvec3();
+    let r2 = points
+        .iter()
+        .map(|p| (p.as_dvec3() - o).length_squared())
+        .fold(0.0, f64::max);
+    // As in the ear clipping: a few ulps of the extent (at most 2r) squared.
+    let eps = 256.0 * f64::EPSILON * r2;
+    let mut sweep = 0.0;
+    let mut a = points[1].as_dvec3() - o;
+    let mut an = a.dot(normal);
+    for (k, p) in points.iter().enumerate().take(n - 1).skip(1) {
+        let b = points[k + 1].as_dvec3() - o;
+        let bn = b.dot(normal);
+        // Lengths and dot product of the projections of a and b.
+        let a2 = (a.length_squared() - an * an).max(0.0);
+        let b2 = (b.length_squared() - bn * bn).max(0.0);
+        if k >= 2 && (*p == points[0] || a2 <= eps) {
+            return false;
+        }
+        let cross = a.cross(b).dot(normal);
+        if cross < -(SLACK * (a2 * b2).sqrt() + eps) {
+            return false;
+        }
+        // Two triangles cannot sweep more than a turn.
+        if n > 4 {
+            sweep += cross.atan2(a.dot(b) - an * bn);
+        }
+        (a, an) = (b, bn);
+    }
+    sweep <= TAU + SLACK
+}
+
 /// The fan from corner 0: `(0,1,2), (0,2,3), ...`.
 fn fan(n: usize, out: &mut Vec<[usize; 3]>) {
     out.extend((1..n - 1).map(|k| [0, k, k + 1]));
@@ -533,8 +644,11 @@ fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
 
-fn norm(a: [f64; 2]) -> f64 {
-    a[0].hypot(a[1])
+fn centroid(t: [[f64; 2]; 3]) -> [f64; 2] {
+    [
+        (t[0][0] + t[1][0] + t[2][0]) / 3.0,
+        (t[0][1] + t[1][1] + t[2][1]) / 3.0,
+    ]
 }
 
 /// Twice the signed area of `a b c`: positive when it turns left.
@@ -546,7 +660,6 @@ fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
 mod tests {
     use super::*;
     use crate::random::SplitMix64;
-    use std::f64::consts::PI;
 
     fn v(x: f32, y: f32) -> Vec3 {
         Vec3::new(x, y, 0.0)
@@ -950,6 +1063,105 @@ mod tests {
     }
 
     #[test]
+    fn outlines_touching_themselves_through_a_tip_or_along_a_side() {
+        // An edge passes straight through corner 0/2 (a spike's root): the ear at
+        // corner 0 between the spike and the triangle would cover outside.
+        let through = [(0, 1), (2, 2), (0, 1), (-2, 1), (3, 1), (2, -1)];
+        // Two triangles hanging off a point, one through an edge folded back along
+        // its own side.
+        let along = [
+            (0, 0),
+            (2, 0),
+            (1, 1),
+            (1, 0),
+            (0, 0),
+            (1, -1),
+            (2, -1),
+            (0, 0),
+        ];
+        for case in [&through[..], &along[..]] {
+            let p: Vec<Vec3> = case.iter().map(|&(x, y)| v(x as f32, y as f32)).collect();
+            let (t, m) = run(&p);
+            assert_eq!(m, Method::Ears, "{case:?}");
+            check_exact(&p, &t, true);
+        }
+    }
+
+    /// How many times the outline winds round (x, y).
+    fn winding(p: &[[f64; 2]], x: f64, y: f64) -> i32 {
+        let n = p.len();
+        let mut w = 0;
+        for i in 0..n {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            let side = orient(a, b, [x, y]);
+            if a[1] <= y {
+                if b[1] > y && side > 0.0 {
+                    w += 1;
+                }
+            } else if b[1] <= y && side < 0.0 {
+                w -= 1;
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn random_outlines_on_a_coarse_grid() {
+        // Random corners on a 5x5 or 7x7 grid: repeated corners, collinear runs,
+        // spikes, corners on edges, holes touching the outline. Those without
+        // crossing edges that wind round every point at most once (a sampled test)
+        // only touch themselves and must come out exact; a hole sharing both a
+        // corner and an edge with the outline may leave no ear, rarely.
+        let mut rng = SplitMix64::new(5);
+        let (mut kept, mut forced) = (0, 0);
+        for _ in 0..6000 {
+            let n = 4 + (rng.next_u64() % 9) as usize;
+            let r = 2 + (rng.next_u64() % 2) as i64;
+            let mut coord = || (rng.next_u64() % (2 * r as u64 + 1)) as i64 - r;
+            let p: Vec<Vec3> = (0..n).map(|_| v(coord() as f32, coord() as f32)).collect();
+            let q: Vec<[f64; 2]> = p.iter().map(|p| [p.x as f64, p.y as f64]).collect();
+            let crossing = (0..n).any(|i| {
+                (0..n).any(|j| {
+                    let (a, b, c, d) = (q[i], q[(i + 1) % n], q[j], q[(j + 1) % n]);
+                    orient(a, b, c) * orient(a, b, d) < 0.0
+                        && orient(c, d, a) * orient(c, d, b) < 0.0
+                })
+            });
+            if crossing {
+                continue;
+            }
+            let mut seen = [false; 2];
+            let mut simple = true;
+            for i in 0..20 {
+                for j in 0..20 {
+                    let x = -(r as f64) + (i as f64 + 0.37) * (2 * r) as f64 / 20.0;
+                    let y = -(r as f64) + (j as f64 + 0.61) * (2 * r) as f64 / 20.0;
+                    match winding(&q, x, y) {
+                        0 => {}
+                        1 => seen[0] = true,
+                        -1 => seen[1] = true,
+                        _ => simple = false,
+                    }
+                }
+            }
+            if !simple || seen[0] == seen[1] {
+                continue;
+            }
+            kept += 1;
+            let (t, m) = run(&p);
+            match m {
+                Method::Fan | Method::Ears => check_exact(&p, &t, true),
+                Method::Forced => forced += 1,
+                _ => panic!("{m:?} for {p:?}"),
+            }
+        }
+        assert!(
+            kept > 800 && forced * 500 < kept,
+            "{kept} kept, {forced} forced"
+        );
+    }
+
+    #[test]
     fn zero_area_polygons_fan() {
         let line: Vec<Vec3> = (0..7).map(|i| v(i as f32, 2.0 * i as f32)).collect();
         let back_and_forth = vec![v(0.0, 0.0), v(3.0, 0.0), v(1.0, 0.0), v(2.0, 0.0)];
@@ -1154,12 +1366,8 @@ mod tests {
         let (t, m) = run(&p);
         assert_eq!(m, Method::Ears);
         check_exact(&p, &t, false);
-        // 100,000 random corners: self-crossing everywhere.
-        let mut rng = SplitMix64::new(1);
-        let p: Vec<Vec3> = (0..100_000).map(|_| v(rng.f32(), rng.f32())).collect();
-        let (t, m) = run(&p);
-        assert_eq!(t.len(), p.len() - 2);
-        assert!(matches!(m, Method::Forced | Method::Budget), "{m:?}");
+        // (100,000 random corners are in the_budget_bounds_the_work, smaller: the
+        // budget is linear, but a debug build takes 10 s to use it up.)
         // 100,000 corners on a line, and a convex 100,000-gon.
         let line: Vec<Vec3> = (0..100_000).map(|i| v(i as f32, 0.5 * i as f32)).collect();
         assert_eq!(run(&line).1, Method::DegenerateFan);
@@ -1215,19 +1423,27 @@ mod tests {
 
     #[test]
     fn the_budget_bounds_the_work() {
-        // Far more than the budget would be needed to finish the random polygon with
-        // forced cuts one round at a time; it stops at the budget.
+        // Random corners cross themselves everywhere: finishing with forced cuts,
+        // rounds of the whole ring apiece, would take quadratic time; the budget
+        // stops it and fans the rest.
         let mut rng = SplitMix64::new(3);
-        let p: Vec<Vec3> = (0..20_000).map(|_| v(rng.f32(), rng.f32())).collect();
+        let p: Vec<Vec3> = (0..10_000).map(|_| v(rng.f32(), rng.f32())).collect();
         let mut tr = Triangulator::default();
         let mut out = Vec::new();
+        let t0 = std::time::Instant::now();
         let m = tr.triangulate(&p, &mut out);
+        assert_eq!(m, Method::Budget);
         assert_eq!(out.len(), p.len() - 2);
-        assert!(matches!(m, Method::Forced | Method::Budget));
+        assert!(out.iter().flatten().all(|&i| i < p.len()));
+        assert!(t0.elapsed().as_secs() < 30, "{:?}", t0.elapsed());
+        // A few random corners end in forced cuts.
+        let small: Vec<Vec3> = (0..12).map(|_| v(rng.f32(), rng.f32())).collect();
+        out.clear();
+        assert_eq!(tr.triangulate(&small, &mut out), Method::Forced);
+        assert_eq!(out.len(), 10);
         // The scratch space is reused for the next polygon.
         out.clear();
         assert_eq!(tr.triangulate(&l_shape(), &mut out), Method::Ears);
         check_exact(&l_shape(), &out, true);
-        let _ = PI;
     }
 }
