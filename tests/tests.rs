@@ -7,6 +7,8 @@
 //! * [`bvh`]: every BVH query equals brute force, for every build quality, kernel
 //!   and SIMD path, one ray at a time and in batches and packets, on hard scenes.
 //! * [`kernels`]: the triangle kernels on single triangles, attribute interpolation.
+//! * [`triangulation`]: concave and keyhole OBJ polygons are hit where an independent
+//!   point-in-polygon test says, with their face ids and attributes.
 //! * [`watertight`]: rays never slip through a closed mesh; crossings are counted.
 //! * [`rays`]: ray input formats and bad ray lines, through `cast`.
 //! * [`ray_input`]: whitespace-separated rays, header and data errors, JSON errors
@@ -62,5 +64,7 @@ mod rays;
 mod records;
 #[path = "tests/render.rs"]
 mod render;
+#[path = "tests/triangulation.rs"]
+mod triangulation;
 #[path = "tests/watertight.rs"]
 mod watertight;

@@ -15,6 +15,7 @@ mod merge;
 pub mod obj;
 pub mod ply;
 pub mod stl;
+pub mod triangulate;
 
 use glam::Vec3;
 use std::path::Path;

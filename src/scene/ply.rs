@@ -14,7 +14,8 @@
 //!   `t` or `normal`). List properties of vertices are skipped with a warning.
 //! - The `face` element: its `vertex_indices` (or `vertex_index`) list, with any
 //!   integer count and index types. A polygon becomes `n - 2` triangles through
-//!   [`triangulate_polygon`], each with the polygon's index in the face element as
+//!   [`super::triangulate::triangulate`] (the fan for convex polygons, ear clipping
+//!   for the others), each with the polygon's index in the face element as
 //!   its `face`. Faces of one or two corners are counted as points and lines, and
 //!   faces of none are skipped with a warning. MeshLab's per-corner `texcoord`
 //!   list (two floats per corner) becomes `texcoord_0` when the vertices have no
@@ -57,17 +58,6 @@ pub fn has_magic(head: &[u8]) -> bool {
         .take_while(|b| matches!(b, b' ' | b'\t'))
         .count();
     matches!(&rest[n..], [b'\n', ..] | [b'\r', b'\n', ..])
-}
-
-/// Splits one polygon into triangles on its own corners: appends `n - 2` index
-/// triples (into `points`) to `out`, none for fewer than three corners. This is
-/// the one place where PLY faces and STL loops become triangles; today it fans
-/// from the first corner, `(0,1,2), (0,2,3), ...`, which keeps the vertex order
-/// (and so the front side) of the polygon.
-pub fn triangulate_polygon(points: &[Vec3], out: &mut Vec<[usize; 3]>) {
-    for k in 1..points.len().saturating_sub(1) {
-        out.push([0, k, k + 1]);
-    }
 }
 
 /// Parses a whole PLY file.
@@ -1309,7 +1299,7 @@ impl Mesh {
                     points.clear();
                     points.extend(corners.iter().map(|&c| positions[c as usize]));
                     local.clear();
-                    triangulate_polygon(&points, &mut local);
+                    super::triangulate::triangulate(&points, &mut local);
                     for &[a, b, c] in &local {
                         scene.triangles.push([points[a], points[b], points[c]]);
                         scene.sources.push(TriangleSource {
@@ -1495,9 +1485,9 @@ mod tests {
         assert_eq!((s.skipped.points, s.skipped.lines), (1, 1));
         assert!(s.warnings.iter().any(|w| w.contains("without corners")));
         let mut out = Vec::new();
-        triangulate_polygon(&[Vec3::ZERO; 5], &mut out);
+        super::super::triangulate::triangulate(&[Vec3::ZERO; 5], &mut out);
         assert_eq!(out, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
-        triangulate_polygon(&[Vec3::ZERO; 2], &mut out);
+        super::super::triangulate::triangulate(&[Vec3::ZERO; 2], &mut out);
         assert_eq!(out.len(), 3);
     }
 

@@ -11,7 +11,7 @@
 //!   case, words split by any white space. Each solid is one part and one mesh,
 //!   named after the solid (null when the `solid` line names none); several solids
 //!   in one file are meshes 0, 1, ... A loop of more than three vertices is split
-//!   by [`super::ply::triangulate_polygon`]; fewer than three is an error. A file
+//!   by [`super::triangulate::triangulate`]; fewer than three is an error. A file
 //!   that ends without its `endsolid` loads with a warning, and so does text
 //!   after the last `endsolid`.
 //! - Binary: the 80-byte header is ignored (it names nothing), as are the two
@@ -149,7 +149,7 @@ impl Out {
             return;
         }
         self.scratch.clear();
-        super::ply::triangulate_polygon(loop_, &mut self.scratch);
+        super::triangulate::triangulate(loop_, &mut self.scratch);
         for &[i, j, k] in &self.scratch {
             self.scene.triangles.push([loop_[i], loop_[j], loop_[k]]);
             self.scene.sources.push(TriangleSource { part, face });
