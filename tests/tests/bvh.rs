@@ -50,11 +50,15 @@ fn odd(t: u32) -> bool {
     t % 2 == 1
 }
 
-/// Builds the scene at each of `qualities` and checks every query of both kernels
-/// on every path against brute force, then the batch queries; returns the number of
-/// rays that hit (watertight kernel).
+/// Builds the scene at each of `qualities`, checks each tree's structure, and
+/// checks every query of both kernels on every path against brute force, then the
+/// batch queries; returns the number of rays that hit (watertight kernel).
 fn check(scene: &Scene, rays: &[Ray], qualities: &[BuildQuality]) -> usize {
     let mut bvhs: Vec<Bvh> = qualities.iter().map(|&q| Bvh::build(scene, q)).collect();
+    for (bvh, q) in bvhs.iter().zip(qualities) {
+        bvh.validate_for(scene)
+            .unwrap_or_else(|e| panic!("{q:?}: the tree is malformed: {e}"));
+    }
     let hits = check_kernel(Watertight, "watertight", scene, &mut bvhs, rays);
     check_kernel(Seed, "seed", scene, &mut bvhs, rays);
     for bvh in &mut bvhs {
@@ -586,6 +590,7 @@ fn empty_and_degenerate_scenes_miss_everything() {
         for quality in [BuildQuality::Auto, BuildQuality::Fast] {
             let mut bvh = Bvh::build(&s, quality);
             assert!(bvh.is_empty(), "{what}, {quality:?}");
+            bvh.validate_for(&s).unwrap();
             for p in paths() {
                 assert!(bvh.set_simd_path(p));
                 for ray in &rays {
