@@ -289,22 +289,9 @@ fn text_signature(text: &str) -> Option<&'static str> {
 /// a hundred control characters other than tab, line feed, form feed and carriage
 /// return. UTF-16 with a byte order mark is decoded; invalid UTF-8 is replaced.
 fn as_text(head: &[u8]) -> Option<Cow<'_, str>> {
-    let utf16 = |be: bool| {
-        let units: Vec<u16> = head[2..]
-            .chunks_exact(2)
-            .map(|c| {
-                if be {
-                    u16::from_be_bytes([c[0], c[1]])
-                } else {
-                    u16::from_le_bytes([c[0], c[1]])
-                }
-            })
-            .collect();
-        Cow::Owned(String::from_utf16_lossy(&units))
-    };
     let text = match head {
-        [0xFE, 0xFF, ..] => utf16(true),
-        [0xFF, 0xFE, ..] => utf16(false),
+        [0xFE, 0xFF, rest @ ..] => Cow::Owned(super::obj::utf16_lossy(rest, true)),
+        [0xFF, 0xFE, rest @ ..] => Cow::Owned(super::obj::utf16_lossy(rest, false)),
         [0xEF, 0xBB, 0xBF, rest @ ..] => String::from_utf8_lossy(rest),
         _ => String::from_utf8_lossy(head),
     };

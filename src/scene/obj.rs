@@ -183,25 +183,28 @@ fn guard<T>(f: impl FnOnce() -> T) -> Option<T> {
 /// Bytes to text: UTF-16 with a BOM is decoded, a UTF-8 BOM dropped, invalid UTF-8
 /// replaced (a warning says so).
 pub(crate) fn decode_text(bytes: &[u8], warnings: &mut Vec<String>) -> String {
-    let utf16 = |be: bool| {
-        let units: Vec<u16> = bytes[2..]
-            .chunks_exact(2)
-            .map(|c| {
-                if be {
-                    u16::from_be_bytes([c[0], c[1]])
-                } else {
-                    u16::from_le_bytes([c[0], c[1]])
-                }
-            })
-            .collect();
-        String::from_utf16_lossy(&units)
-    };
     match bytes {
-        [0xFE, 0xFF, ..] => utf16(true),
-        [0xFF, 0xFE, ..] => utf16(false),
+        [0xFE, 0xFF, rest @ ..] => utf16_lossy(rest, true),
+        [0xFF, 0xFE, rest @ ..] => utf16_lossy(rest, false),
         [0xEF, 0xBB, 0xBF, rest @ ..] => lossy(rest, warnings),
         _ => lossy(bytes, warnings),
     }
+}
+
+/// UTF-16 text after its byte order mark, big or little endian; unpaired
+/// surrogates become U+FFFD and an odd last byte is dropped.
+pub(crate) fn utf16_lossy(bytes: &[u8], big_endian: bool) -> String {
+    let units: Vec<u16> = bytes
+        .chunks_exact(2)
+        .map(|c| {
+            if big_endian {
+                u16::from_be_bytes([c[0], c[1]])
+            } else {
+                u16::from_le_bytes([c[0], c[1]])
+            }
+        })
+        .collect();
+    String::from_utf16_lossy(&units)
 }
 
 /// [`decode_text`] that keeps the bytes' memory when they are UTF-8 already.
