@@ -116,39 +116,12 @@ fn icosphere(level: u32, out: &str) -> std::io::Result<()> {
     write_obj(out, &m.positions, &m.triangles)
 }
 
-/// A height field over [-1,1]²: a few octaves of sines, heights within ±0.15.
+/// A height field over [-1,1]² of N×N vertices, heights within ±0.15
+/// (`raypick::generate::terrain` with seed 0).
 fn terrain(n: u32, out: &str) -> std::io::Result<()> {
     assert!(n >= 2);
-    let mut v = Vec::with_capacity((n * n) as usize);
-    for j in 0..n {
-        for i in 0..n {
-            let x = -1.0 + 2.0 * i as f64 / (n - 1) as f64;
-            let z = -1.0 + 2.0 * j as f64 / (n - 1) as f64;
-            let mut h = 0.0;
-            let mut amp = 0.08;
-            let mut f = 3.0;
-            for k in 0..5 {
-                let ph = k as f64 * 1.7;
-                h += amp * ((f * x + ph).sin() * (f * 1.3 * z - ph).cos());
-                amp *= 0.5;
-                f *= 2.1;
-            }
-            v.push(Vec3::new(x as f32, h as f32, z as f32));
-        }
-    }
-    let mut faces = Vec::with_capacity(2 * ((n - 1) * (n - 1)) as usize);
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = j * n + i;
-            let b = a + 1;
-            let c = a + n;
-            let d = c + 1;
-            // Counter-clockwise seen from +y.
-            faces.push([a, c, b]);
-            faces.push([b, c, d]);
-        }
-    }
-    write_obj(out, &v, &faces)
+    let m = raypick::generate::terrain(n - 1, 2.0, 0);
+    write_obj(out, &m.positions, &m.triangles)
 }
 
 /// N independent triangles in the unit cube, each about 2% of its edge across.

@@ -94,6 +94,12 @@ impl EngineBuilder {
         self
     }
 
+    /// STL: count vertices that share a position once (`info`'s vertex count).
+    pub fn weld(mut self, weld: bool) -> Self {
+        self.load.weld = weld;
+        self
+    }
+
     /// How much effort the BVH build spends.
     pub fn build_quality(mut self, quality: BuildQuality) -> Self {
         self.quality = quality;

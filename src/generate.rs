@@ -121,40 +121,49 @@ pub fn icosphere(level: u32, radius: f32) -> Mesh {
     }
 }
 
-/// A height field over [0, size]² with `n`×`n` quads (2·n² triangles), seeded hills.
+/// A height field over `[-size/2, size/2]²` (in x and z, y up) with `n`×`n` quads
+/// (2·n² triangles, counter-clockwise seen from +y): five octaves of sines whose
+/// heights stay within ±0.08·size; `seed` shifts their phases (seed 0 is the
+/// benchmark's terrain).
 pub fn terrain(n: u32, size: f32, seed: u64) -> Mesh {
-    let mut rng = SplitMix64::new(seed);
-    let waves: Vec<(f32, f32, f32, f32)> = (0..8)
-        .map(|_| {
-            (
-                rng.f32() * 6.0 + 1.0,
-                rng.f32() * 6.0 + 1.0,
-                rng.f32() * 6.3,
-                rng.f32(),
-            )
-        })
-        .collect();
-    let step = size / n as f32;
-    let mut positions = Vec::with_capacity(((n + 1) * (n + 1)) as usize);
-    for j in 0..=n {
-        for i in 0..=n {
-            let (x, z) = (i as f32 * step, j as f32 * step);
-            let h: f32 = waves
-                .iter()
-                .map(|(fx, fz, ph, a)| {
-                    a * (fx * x / size * 6.3 + ph).sin() * (fz * z / size * 6.3).cos()
-                })
-                .sum();
-            positions.push(Vec3::new(x, h * size * 0.05, z));
+    let n = n.max(1);
+    let half = size as f64 / 2.0;
+    let shift = if seed == 0 {
+        0.0
+    } else {
+        SplitMix64::new(seed).f32() as f64 * 6.3
+    };
+    let side = n + 1;
+    let mut positions = Vec::with_capacity((side * side) as usize);
+    for j in 0..side {
+        for i in 0..side {
+            // In unit coordinates [-1, 1]², scaled at the end.
+            let x = -1.0 + 2.0 * i as f64 / n as f64;
+            let z = -1.0 + 2.0 * j as f64 / n as f64;
+            let mut h = 0.0;
+            let mut amp = 0.08;
+            let mut f = 3.0;
+            for k in 0..5 {
+                let ph = k as f64 * 1.7 + shift;
+                h += amp * ((f * x + ph).sin() * (f * 1.3 * z - ph).cos());
+                amp *= 0.5;
+                f *= 2.1;
+            }
+            positions.push(Vec3::new(
+                (x * half) as f32,
+                (h * half) as f32,
+                (z * half) as f32,
+            ));
         }
     }
     let mut triangles = Vec::with_capacity((2 * n * n) as usize);
-    let at = |i: u32, j: u32| j * (n + 1) + i;
     for j in 0..n {
         for i in 0..n {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            triangles.push([a, d, c]);
+            let a = j * side + i;
+            let (b, c) = (a + 1, a + side);
+            let d = c + 1;
             triangles.push([a, c, b]);
+            triangles.push([b, c, d]);
         }
     }
     Mesh {

@@ -212,6 +212,10 @@ pub struct Common {
     /// glTF scene index (default: the file's default scene); glTF files only.
     #[arg(long, global = true, value_name = "N")]
     pub scene: Option<usize>,
+    /// STL files: count vertices that share a position once (info's vertex count;
+    /// triangles and hits do not change). By default each facet has three.
+    #[arg(long, global = true)]
+    pub weld: bool,
     /// No warnings, no progress bar.
     #[arg(short, long, global = true)]
     pub quiet: bool,

@@ -37,6 +37,8 @@ pub struct Common {
     pub threads: Option<usize>,
     /// The glTF scene to load; `None`: the file's default scene.
     pub scene: Option<usize>,
+    /// STL vertices that share a position are counted once.
+    pub weld: bool,
     pub quiet: bool,
     pub verbose: bool,
 }
@@ -190,6 +192,7 @@ fn common(a: &args::Common) -> Result<Common, Error> {
     Ok(Common {
         threads: a.threads,
         scene: a.scene,
+        weld: a.weld,
         quiet: a.quiet,
         verbose: a.verbose,
     })

@@ -8,7 +8,6 @@
 
 use crate::cli::config::{Common, Info};
 use raypick::Error;
-use raypick::engine::Engine;
 use raypick::output::Destination;
 use raypick::scene::{Projection, Scene};
 use serde_json::{Value, json};
@@ -19,7 +18,7 @@ pub fn run(c: &Info, common: &Common) -> Result<(), Error> {
         quiet: true,
         ..common.clone()
     };
-    let builder = Engine::builder().scene_index(common.scene);
+    let builder = super::builder(common);
     let (scene, _) = super::load_scene(&builder, &c.meshes, &quiet)?;
     let report = report(&scene);
     let names: Vec<String> = c.meshes.iter().map(|m| m.display().to_string()).collect();

@@ -46,10 +46,16 @@ fn configure_threads(threads: Option<usize>) {
     let _ = b.build_global();
 }
 
-/// The engine builder for a command's scene and tracing options.
-fn engine(common: &Common, tracing: &Tracing) -> EngineBuilder {
+/// The engine builder for the common load options.
+fn builder(common: &Common) -> EngineBuilder {
     Engine::builder()
         .scene_index(common.scene)
+        .weld(common.weld)
+}
+
+/// The engine builder for a command's scene and tracing options.
+fn engine(common: &Common, tracing: &Tracing) -> EngineBuilder {
+    builder(common)
         .kernel(tracing.kernel)
         .cull(tracing.cull)
         .build_quality(tracing.build)

@@ -12,7 +12,6 @@ use super::load_scene;
 use crate::cli::config::{Common, Rays};
 use rayon::prelude::*;
 use raypick::Error;
-use raypick::engine::Engine;
 use raypick::output::{Destination, push_f32};
 use raypick::rays::RayFormat;
 use raypick::rays::camera::{Camera, Spec};
@@ -21,7 +20,7 @@ use raypick::rays::camera::{Camera, Spec};
 const CHUNK: u64 = 1 << 16;
 
 pub fn run(c: &Rays, common: &Common) -> Result<(), Error> {
-    let builder = Engine::builder().scene_index(common.scene);
+    let builder = super::builder(common);
     let scene = match c.meshes.is_empty() {
         false => Some(load_scene(&builder, &c.meshes, common)?.0),
         true => None,

@@ -285,3 +285,49 @@ fn scene_on_a_file_without_scenes_is_an_error() {
     let multiple = fixture("gltf/MultipleScenes/glTF/MultipleScenes.gltf");
     ok(&["info", s(&multiple), "--scene", "1"]);
 }
+
+#[test]
+fn weld_counts_shared_stl_vertices_once() {
+    let cube = fixture("stl/trimesh/7_8ths_cube.stl");
+    let plain = info(&[s(&cube)]);
+    let welded = info(&["--weld", s(&cube)]);
+    assert_eq!(plain["triangles"], welded["triangles"]);
+    assert_eq!(
+        plain["vertices"].as_u64().unwrap(),
+        3 * plain["triangles"].as_u64().unwrap()
+    );
+    assert_eq!(welded["vertices"], 14);
+}
+
+/// The progress line needs a terminal: run `cast` under `script`, which gives it
+/// one, with and without `TERM=dumb`.
+#[test]
+fn progress_shows_a_percentage_on_a_terminal_and_nothing_for_dumb_terminals() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let rays: String = std::iter::once("ox,oy,oz,dx,dy,dz\n".to_string())
+        .chain((0..20_000).map(|i| format!("{},0,5,0,0,-1\n", (i % 100) as f32 * 0.01)))
+        .collect();
+    let file = fx.file("rays.csv", rays);
+    let out = fx.path("hits.jsonl");
+    let run = |term: &str| -> String {
+        let command = format!(
+            "{} cast {} --rays {} -o {}",
+            env!("CARGO_BIN_EXE_raypick"),
+            s(&sphere),
+            s(&file),
+            s(&out)
+        );
+        let done = std::process::Command::new("script")
+            .args(["-q", "-e", "-c", &command, "/dev/null"])
+            .env("TERM", term)
+            .output()
+            .expect("script (util-linux) gives the command a terminal");
+        assert!(done.status.success(), "{term}: {done:?}");
+        String::from_utf8_lossy(&done.stdout).into_owned()
+    };
+    let shown = run("xterm");
+    assert!(shown.contains("100% 20000 rays"), "{shown:?}");
+    let dumb = run("dumb");
+    assert!(!dumb.contains("rays,") && !dumb.contains('%'), "{dumb:?}");
+}

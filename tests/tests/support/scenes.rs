@@ -64,14 +64,15 @@ pub fn sphere_obj() -> String {
 }
 
 /// A flat grid in the plane y = 0 over [0, size]², `n`×`n` quads of two triangles
-/// (the library's terrain, flattened): every box of the tree is flat in y.
+/// (the library's terrain, flattened and moved): every box of the tree is flat in y.
 pub fn flat_grid(n: u32, size: f32) -> Scene {
     let g = generate::terrain(n, size, 1);
+    let half = size / 2.0;
     Mesh {
         positions: g
             .positions
             .iter()
-            .map(|p| Vec3::new(p.x, 0.0, p.z))
+            .map(|p| Vec3::new(p.x + half, 0.0, p.z + half))
             .collect(),
         triangles: g.triangles,
     }
@@ -91,8 +92,11 @@ pub fn mixed(seed: u64, n: usize) -> Scene {
         .extend(sphere.triangles.iter().map(|t| t.map(|i| i + base)));
     let g = generate::terrain(8, 10.0, seed);
     let base = m.positions.len() as u32;
-    m.positions
-        .extend(g.positions.iter().map(|p| Vec3::new(p.x, 0.0, p.z)));
+    m.positions.extend(
+        g.positions
+            .iter()
+            .map(|p| Vec3::new(p.x + 5.0, 0.0, p.z + 5.0)),
+    );
     m.triangles
         .extend(g.triangles.iter().map(|t| t.map(|i| i + base)));
     for k in 0..200 {
