@@ -97,7 +97,7 @@ L.append(f"- CPU: {run.get('cpu', '?')}, {run.get('logical_cpus', '?')} logical 
 L.append("- SIMD: " + ", ".join(run.get("simd", [])))
 L.append(f"- OS: {run.get('os', '?')}")
 L.append(f"- Date: {when(run)} (the run)")
-L.append(f"- {run.get('raypick', 'raypick')}; {run.get('rustc', 'rustc')}; the tuned profile (fat LTO, one codegen unit), "
+L.append(f"- {run.get('raypick', 'raypick')}; {run.get('rustc', 'rustc')}; built with fat LTO and one codegen unit (the `tuned` profile), "
          "no target-cpu: AVX2 chosen at run time")
 if run.get("embree"):
     L.append(f"- Reference: {run['embree']} (the Embree 4.4.0 library embreex bundles; single-ray "
