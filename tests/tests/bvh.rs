@@ -9,8 +9,8 @@
 //! random soups and a mixed scene, tiny (1e-5) and far from the origin, flat grids
 //! hit by axis-parallel rays with -0.0 components, hits exactly at tmin and tmax,
 //! signed and infinite tmin, coincident triangles (deep trees, oversized leaves),
-//! huge coordinates, empty and degenerate scenes. The regressions of the obvhs
-//! hazards (../shared/HAZARDS.md) are named after what broke.
+//! huge coordinates, empty and degenerate scenes. The regressions of the pitfalls
+//! of obvhs's own traversal (which raypick does not use) are named after what broke.
 
 use glam::Vec3;
 use raypick::bvh::packet::PACKET;

@@ -39,7 +39,7 @@ fn csv_rays_with_a_header_in_any_order_give_full_records() {
             ..HitRecord::default()
         }
     );
-    // The record's field order is DESIGN.md's.
+    // The record's field order is the documented one (docs/hit-records.md).
     let line = String::from_utf8_lossy(&out)
         .lines()
         .next()
