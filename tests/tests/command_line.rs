@@ -3,7 +3,6 @@
 //! are still coming; flags that would give a quiet wrong answer are errors.
 
 use crate::support::{Scratch, fails, fixture, jsonl, ok, raypick, raypick_process, s};
-use std::io::Write;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
@@ -160,21 +159,8 @@ fn an_output_extension_raypick_cannot_write_is_an_error() {
     let fx = Scratch::new();
     let sphere = fx.sphere();
     let out = fx.path("hits.parquet");
-    let mut child = raypick_process()
-        .args(["cast", s(&sphere), "-o", s(&out)])
-        .stdin(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(b"0,0,5,0,0,-1\n")
-        .unwrap();
-    let done = child.wait_with_output().unwrap();
-    assert_eq!(done.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&done.stderr);
+    // Refused before any ray is read, so before stdin is touched.
+    let err = fails(&["cast", s(&sphere), "-o", s(&out)]);
     assert!(
         err.contains("hits.parquet") && err.contains(".jsonl"),
         "{err}"
