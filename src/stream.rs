@@ -100,8 +100,9 @@ impl Report for Silent {}
 type Written = (Vec<String>, Vec<Vec<u8>>);
 
 /// Streams every ray of `source` through `tracer` into `out`, formatted by
-/// `options.format` with the fields of `schema`. The `id` and `pixel` columns of
-/// CSV are fixed by the first chunk (they appear when its rays carry them).
+/// `options.format` with the fields of `schema`. Whether there is an `id` column
+/// comes from the source when it knows (a CSV header), else from the first chunk's
+/// rays; the `pixel` column from the first chunk (camera sources give every ray one).
 pub fn run(
     tracer: &Tracer,
     source: &mut dyn RaySource,
@@ -115,7 +116,9 @@ pub fn run(
     let t = Instant::now();
     let more = source.next_chunk(CHUNK, &mut chunk)?;
     times.read += t.elapsed().as_secs_f64();
-    schema.has_id = chunk.iter().any(|r| r.id.is_some());
+    schema.has_id = source
+        .carries_ids()
+        .unwrap_or_else(|| chunk.iter().any(|r| r.id.is_some()));
     schema.has_pixel = chunk.iter().any(|r| r.pixel.is_some());
     schema.error_column = options.on_error == OnError::Record;
     let schema: &Schema = schema;

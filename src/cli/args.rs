@@ -129,8 +129,8 @@ choice!(
 
 /// What `MESH` means, in every command's help.
 const MESH_HELP: &str = "Mesh files: OBJ, glTF (.gltf or .glb), PLY or STL, detected from their \
-content. Several files make one scene: mesh and instance numbers continue from file to file, \
-and hit records gain a `file` field (the file's position, from 0).";
+content. Several files make one scene: triangle, mesh, node, instance and material numbers continue \
+from file to file, and hit records gain a `file` field (the file's position, from 0).";
 
 /// The fields of a hit record, for `--fields`.
 const FIELDS_HELP: &str = "Fields to print, comma-separated, in this order. Hit records: ray, \

@@ -334,6 +334,13 @@ fn bench(a: args::BenchArgs) -> Result<Bench, Error> {
     if a.repeat == 0 {
         return Err(Error::usage("--repeat must be at least 1"));
     }
+    let camera = camera(&a.camera)?;
+    if (a.rays.is_some() || a.random.is_some()) && !camera.given().is_empty() {
+        return Err(Error::usage(format!(
+            "{}: camera options make bench's rays, so they do not go with --rays or --random",
+            camera.name(camera.given()[0])
+        )));
+    }
     let rays = match (a.rays, a.random) {
         (Some(_), Some(_)) => {
             return Err(Error::usage("--rays and --random: give one of them"));
@@ -343,7 +350,7 @@ fn bench(a: args::BenchArgs) -> Result<Bench, Error> {
             count,
             seed: a.seed,
         },
-        (None, None) => BenchRays::Camera(Box::new(camera(&a.camera)?)),
+        (None, None) => BenchRays::Camera(Box::new(camera)),
     };
     Ok(Bench {
         meshes: a.meshes.meshes,

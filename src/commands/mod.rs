@@ -74,12 +74,21 @@ fn load_scene(
         let scene = builder.load_scene(path)?;
         if !common.quiet {
             for w in scene.warnings() {
+                let w = match paths.len() {
+                    1 => w.clone(),
+                    _ => raypick::scene::merge::file_warning(w),
+                };
                 note!("raypick: warning: {}: {w}", path.display());
             }
         }
         scenes.push((path.display().to_string(), scene));
     }
     let scene = Scene::merge(scenes).map_err(Error::usage)?;
+    if paths.len() > 1 && !common.quiet && !scene.valid().iter().any(|v| *v) {
+        note!(
+            "raypick: warning: none of the files has a triangle that can be hit: every ray misses"
+        );
+    }
     Ok((scene, t.elapsed().as_secs_f64()))
 }
 

@@ -165,6 +165,13 @@ impl RaySource for PixelSource {
             };
             let input = self.input(line, pixel);
             out.push(input);
+            // A co-process that sends a pixel and waits for its answer gets it:
+            // the chunk ends where the buffered input ends.
+            if let Pixels::Stdin { reader, .. } = &self.pixels
+                && !reader.has_buffered()
+            {
+                break;
+            }
         }
         Ok(out.len() > start)
     }

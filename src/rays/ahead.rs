@@ -31,6 +31,9 @@ pub struct ReadAhead {
     /// Emptied chunk vectors go back to the reader, so their memory is reused.
     spare: SyncSender<Vec<InputRay>>,
     done: bool,
+    /// The source's [`RaySource::carries_ids`], sent once after its first chunk.
+    ids: Receiver<Option<bool>>,
+    ids_known: std::cell::OnceCell<Option<bool>>,
 }
 
 impl ReadAhead {
@@ -54,6 +57,7 @@ impl ReadAhead {
     ) -> Result<Self, Error> {
         let (tx, chunks) = sync_channel::<Message>(ahead);
         let (spare, spares) = sync_channel::<Vec<InputRay>>(ahead + 2);
+        let (ids_to, ids) = sync_channel::<Option<bool>>(1);
         std::thread::Builder::new()
             .name("raypick-read".into())
             .spawn(move || {
@@ -79,6 +83,8 @@ impl ReadAhead {
                     let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                         source.next_chunk(max, &mut v)
                     }));
+                    // Sent before the first chunk, so it is there when asked.
+                    let _ = ids_to.try_send(source.carries_ids());
                     let last = !matches!(r, Ok(Ok(true)));
                     let msg = r.map(|r| r.map(|more| more.then_some(v)));
                     if tx.send(msg).is_err() || last {
@@ -93,6 +99,8 @@ impl ReadAhead {
             chunks,
             spare,
             done: false,
+            ids,
+            ids_known: std::cell::OnceCell::new(),
         })
     }
 }
@@ -139,6 +147,12 @@ impl RaySource for ReadAhead {
 
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn carries_ids(&self) -> Option<bool> {
+        *self
+            .ids_known
+            .get_or_init(|| self.ids.try_recv().ok().flatten())
     }
 }
 

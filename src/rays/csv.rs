@@ -283,6 +283,10 @@ fn separator_hint(text: &str, sep: Separator) -> &'static str {
 }
 
 impl RaySource for CsvSource {
+    fn carries_ids(&self) -> Option<bool> {
+        self.columns.as_ref().map(|c| c.id.is_some())
+    }
+
     fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
         if self.columns.is_none() {
             self.read_header()?;

@@ -85,6 +85,13 @@ pub trait RaySource: Send {
 
     /// The name used in messages (`rays.csv`, `<stdin>`).
     fn name(&self) -> &str;
+
+    /// Whether the rays carry user ids, when the source knows it for the whole
+    /// input once its first chunk is read (CSV: the header has an `id` column);
+    /// `None` when only the rays themselves tell (JSON).
+    fn carries_ids(&self) -> Option<bool> {
+        None
+    }
 }
 
 /// Input formats.

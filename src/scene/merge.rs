@@ -3,7 +3,10 @@
 //! `raypick cast a.obj b.glb` traces one scene made of both files, as Open3D's
 //! `add_triangles` and Embree's geometries allow. Triangle ids, and mesh, node,
 //! instance, material and camera numbers, continue from file to file in the order
-//! the files are given; [`Scene::file_of`] tells which file a part came from.
+//! the files are given: a file's instance numbers start after the largest of the
+//! files before it (every part of a file without instancing is instance 0), so
+//! the same instance number never stands for two files. [`Scene::file_of`] tells
+//! which file a part came from.
 //! Attributes are matched by name: a triangle from a file without one has no
 //! value for it.
 
@@ -19,8 +22,13 @@ impl Scene {
         }
         let mut out = Scene::default();
         let mut attribute_file: Vec<String> = Vec::new();
+        out.file_count = files.len() as u32;
         for (file, (name, scene)) in files.into_iter().enumerate() {
             out.append(file as u32, &name, scene, &mut attribute_file)?;
+        }
+        if !out.valid.iter().any(|v| *v) {
+            out.warnings
+                .push("none of the files has a triangle that can be hit: every ray misses".into());
         }
         Ok(out)
     }
@@ -37,7 +45,7 @@ impl Scene {
         let offset = |id: u32, by: usize| if id == NONE { NONE } else { id + by as u32 };
         let (parts, meshes) = (self.parts.len(), self.tables.mesh_names.len());
         let (nodes, materials) = (self.tables.node_names.len(), self.tables.materials.len());
-        let instances = self.tables.instances;
+        let instances = self.parts.iter().map(|p| p.instance + 1).max().unwrap_or(0);
         self.triangles.extend_from_slice(&scene.triangles);
         self.valid.extend_from_slice(&scene.valid);
         self.sources.extend(scene.sources.iter().map(|s| {
@@ -50,7 +58,7 @@ impl Scene {
             p.mesh = offset(p.mesh, meshes);
             p.node = offset(p.node, nodes);
             p.material = offset(p.material, materials);
-            p.instance += instances as u32;
+            p.instance += instances;
             self.parts.push(p);
             self.part_files.push(file);
         }
@@ -79,8 +87,12 @@ impl Scene {
         self.skipped.points += scene.skipped.points;
         self.skipped.lines += scene.skipped.lines;
         self.skipped.degenerate += scene.skipped.degenerate;
-        self.warnings
-            .extend(scene.warnings.into_iter().map(|w| format!("{name}: {w}")));
+        self.warnings.extend(
+            scene
+                .warnings
+                .iter()
+                .map(|w| format!("{name}: {}", file_warning(w))),
+        );
         Ok(())
     }
 
@@ -133,8 +145,22 @@ impl Scene {
         self.part_files.get(part as usize).copied().unwrap_or(0)
     }
 
-    /// How many files the scene was merged from.
+    /// How many files the scene was merged from (1 for a scene that was not).
     pub fn files(&self) -> u32 {
-        self.part_files.last().map_or(1, |f| f + 1)
+        self.file_count.max(1)
     }
+}
+
+/// A loader's warning about its own scene, as said of one file among several:
+/// an empty file does not mean every ray misses.
+pub fn file_warning(warning: &str) -> String {
+    warning
+        .replace(
+            "the scene has no triangles: every ray misses",
+            "the file has no triangles",
+        )
+        .replace(
+            "every triangle is degenerate (zero area or non-finite): every ray misses",
+            "every triangle of the file is degenerate (zero area or non-finite)",
+        )
 }

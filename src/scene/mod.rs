@@ -11,7 +11,7 @@
 
 pub mod format;
 pub mod gltf;
-mod merge;
+pub mod merge;
 pub mod obj;
 pub mod ply;
 pub mod stl;
@@ -264,6 +264,7 @@ impl SceneBuilder {
             warnings,
             valid,
             part_files: Vec::new(),
+            file_count: 0,
         })
     }
 }
@@ -286,6 +287,8 @@ pub struct Scene {
     valid: Vec<bool>,
     /// Per part, the file it came from (empty: every part is from file 0).
     part_files: Vec<u32>,
+    /// How many files were merged into the scene (0: it was not merged).
+    file_count: u32,
 }
 
 /// Axis-aligned bounds of the valid triangles.

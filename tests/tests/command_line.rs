@@ -3,6 +3,7 @@
 //! are still coming; flags that would give a quiet wrong answer are errors.
 
 use crate::support::{Scratch, fails, fixture, jsonl, ok, raypick, raypick_process, s};
+use std::io::Write;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
@@ -316,4 +317,122 @@ fn progress_shows_a_percentage_on_a_terminal_and_nothing_for_dumb_terminals() {
     assert!(shown.contains("100% 20000 rays"), "{shown:?}");
     let dumb = run("dumb");
     assert!(!dumb.contains("rays,") && !dumb.contains('%'), "{dumb:?}");
+}
+
+/// A CSV header with an `id` column gives every record an id column, however
+/// the input arrives: the first chunk of a slow pipe may hold one ray without an
+/// id (it used to decide that there were none).
+#[test]
+fn regression_id_columns_come_from_the_header_not_the_first_chunk() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let mut child = raypick_process()
+        .args([
+            "cast",
+            s(&sphere),
+            "--format",
+            "csv",
+            "--fields",
+            "ray,id,hit",
+        ])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin
+        .write_all(b"ox,oy,oz,dx,dy,dz,id\n0,0,5,0,0,-1,\n")
+        .unwrap();
+    stdin.flush().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    stdin.write_all(b"0,0,5,0,0,-1,seven\n").unwrap();
+    drop(stdin);
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(text, "ray,id,hit\n0,,true\n1,seven,true\n");
+}
+
+#[test]
+fn merged_files_number_instances_on_and_count_files_without_triangles() {
+    let fx = Scratch::new();
+    let boxed = fixture("gltf/Box/glTF/Box.gltf");
+    let spot = fixture("obj/spot/spot.obj");
+    let instances = |files: &[&str]| -> Vec<(u64, u64)> {
+        let mut args = vec!["cast"];
+        args.extend_from_slice(files);
+        args.extend_from_slice(&["--query", "all", "--fields", "file,instance"]);
+        let mut seen: Vec<(u64, u64)> = jsonl(&ok_stdin(&args, "0,0,5,0,0,-1\n"))
+            .iter()
+            .map(|r| (r["file"].as_u64().unwrap(), r["instance"].as_u64().unwrap()))
+            .collect();
+        seen.sort();
+        seen.dedup();
+        seen
+    };
+    // Each file's instances start after the files before it, in either order.
+    assert_eq!(instances(&[s(&boxed), s(&boxed)]), [(0, 0), (1, 1)]);
+    assert_eq!(instances(&[s(&spot), s(&boxed)]), [(0, 0), (1, 1)]);
+    assert_eq!(instances(&[s(&boxed), s(&spot)]), [(0, 0), (1, 1)]);
+    // A file without triangles still counts as a file, and says so in words that
+    // fit: the other file's triangles are hit.
+    let empty = fx.file(
+        "empty.gltf",
+        r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[]}],"scene":0}"#,
+    );
+    let out = raypick()
+        .args(["cast", s(&boxed), s(&empty)])
+        .write_stdin("0,0,5,0,0,-1\n")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let records = jsonl(&out.stdout);
+    assert_eq!(records[0]["file"], 0);
+    assert_eq!(records[0]["hit"], true);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("the file has no triangles"), "{err}");
+    assert!(!err.contains("every ray misses"), "{err}");
+}
+
+/// `pick` reading pixels from stdin answers each one before the next arrives,
+/// as `cast` does for rays.
+#[test]
+fn regression_pick_answers_a_co_process_pixel_by_pixel() {
+    use std::io::BufRead;
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let mut child = raypick_process()
+        .args(["pick", s(&sphere), "--size", "8x8", "--fields", "pixel,hit"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let (lines_to, lines) = std::sync::mpsc::channel();
+    let stdout = child.stdout.take().unwrap();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(stdout).lines() {
+            if lines_to.send(line.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    for (x, y) in [(4, 4), (0, 0)] {
+        writeln!(stdin, "{x},{y}").unwrap();
+        stdin.flush().unwrap();
+        let line = lines
+            .recv_timeout(Duration::from_secs(20))
+            .expect("the answer comes while stdin stays open");
+        assert!(line.contains(&format!("[{x},{y}]")), "{line}");
+    }
+    drop(stdin);
+    assert!(child.wait().unwrap().success());
+}
+
+#[test]
+fn bench_refuses_camera_options_it_would_ignore() {
+    let fx = Scratch::new();
+    let sphere = fx.sphere();
+    let err = fails(&["bench", s(&sphere), "--random", "10", "--eye", "1,2,3"]);
+    assert!(err.contains("--eye"), "{err}");
 }
