@@ -46,20 +46,18 @@ impl<'a> Tracer<'a> {
     }
 
     pub fn closest(&self, ray: &Ray) -> Option<Hit> {
-        let r = *ray;
         let accept = self.accept(ray.direction);
         match self.kernel {
-            KernelKind::Watertight => self.bvh.closest(Watertight, &r, accept),
-            KernelKind::Seed => self.bvh.closest(Seed, &r, accept),
+            KernelKind::Watertight => self.bvh.closest(Watertight, ray, accept),
+            KernelKind::Seed => self.bvh.closest(Seed, ray, accept),
         }
     }
 
     pub fn any(&self, ray: &Ray) -> Option<Hit> {
-        let r = *ray;
         let accept = self.accept(ray.direction);
         match self.kernel {
-            KernelKind::Watertight => self.bvh.any(Watertight, &r, accept),
-            KernelKind::Seed => self.bvh.any(Seed, &r, accept),
+            KernelKind::Watertight => self.bvh.any(Watertight, ray, accept),
+            KernelKind::Seed => self.bvh.any(Seed, ray, accept),
         }
     }
 
@@ -115,7 +113,6 @@ impl<'a> Tracer<'a> {
     fn many(&self, rays: &[Ray], out: &mut [Option<Hit>], any: bool) {
         const GROUP: usize = 64;
         for (rs, os) in rays.chunks(GROUP).zip(out.chunks_mut(GROUP)) {
-            let trs = rs;
             // Culling looks at each hit's triangle against the ray it belongs to;
             // with no culling one `accept` serves the whole group.
             if self.cull != Cull::None {
@@ -126,30 +123,28 @@ impl<'a> Tracer<'a> {
             }
             match (self.kernel, any) {
                 (KernelKind::Watertight, false) => {
-                    self.bvh.closest_many(Watertight, trs, |_| true, os)
+                    self.bvh.closest_many(Watertight, rs, |_| true, os)
                 }
-                (KernelKind::Seed, false) => self.bvh.closest_many(Seed, trs, |_| true, os),
-                (KernelKind::Watertight, true) => self.bvh.any_many(Watertight, trs, |_| true, os),
-                (KernelKind::Seed, true) => self.bvh.any_many(Seed, trs, |_| true, os),
+                (KernelKind::Seed, false) => self.bvh.closest_many(Seed, rs, |_| true, os),
+                (KernelKind::Watertight, true) => self.bvh.any_many(Watertight, rs, |_| true, os),
+                (KernelKind::Seed, true) => self.bvh.any_many(Seed, rs, |_| true, os),
             }
         }
     }
 
     pub fn all(&self, ray: &Ray, out: &mut Vec<Hit>) {
-        let r = *ray;
         let accept = self.accept(ray.direction);
         match self.kernel {
-            KernelKind::Watertight => self.bvh.all(Watertight, &r, accept, out),
-            KernelKind::Seed => self.bvh.all(Seed, &r, accept, out),
+            KernelKind::Watertight => self.bvh.all(Watertight, ray, accept, out),
+            KernelKind::Seed => self.bvh.all(Seed, ray, accept, out),
         }
     }
 
     /// Surface crossings (culling does not apply: a crossing is a crossing).
     pub fn count(&self, ray: &Ray, scratch: &mut Vec<Hit>) -> u32 {
-        let r = *ray;
         match self.kernel {
-            KernelKind::Watertight => self.bvh.all(Watertight, &r, |_| true, scratch),
-            KernelKind::Seed => self.bvh.all(Seed, &r, |_| true, scratch),
+            KernelKind::Watertight => self.bvh.all(Watertight, ray, |_| true, scratch),
+            KernelKind::Seed => self.bvh.all(Seed, ray, |_| true, scratch),
         }
         super::crossing::count(scratch, self.scene, ray.direction)
     }
