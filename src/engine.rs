@@ -16,9 +16,10 @@
 //! ```
 
 use crate::Error;
+use crate::bvh::Moments;
 use crate::bvh::{BuildQuality, Bvh};
 use crate::intersect::KernelKind;
-use crate::query::{Cull, Tracer};
+use crate::query::{Cull, Points, Tracer};
 use crate::scene::{LoadOptions, Scene};
 use std::path::Path;
 use std::time::Instant;
@@ -31,6 +32,8 @@ pub struct Engine {
     cull: Cull,
     quality: BuildQuality,
     times: EngineTimes,
+    /// The winding-number moments, computed on first use.
+    moments: std::sync::OnceLock<Moments>,
 }
 
 /// Seconds spent loading the scene and building its BVH.
@@ -84,6 +87,12 @@ impl Engine {
         tracer.kernel = self.kernel;
         tracer.cull = self.cull;
         tracer
+    }
+
+    /// Point queries (closest point, signed distance, inside, winding number) on
+    /// this engine's scene.
+    pub fn points(&self) -> Points<'_> {
+        Points::new(self.tracer(), &self.moments)
     }
 }
 
@@ -162,6 +171,7 @@ impl EngineBuilder {
                 load: self.load_seconds,
                 build,
             },
+            moments: std::sync::OnceLock::new(),
         }
     }
 }

@@ -4,6 +4,7 @@
 //! ones listed before it:
 //!
 //! - [`intersect`]: ray-triangle kernels (watertight, and the seed method);
+//! - [`proximity`]: point-triangle geometry (closest point, solid angle);
 //! - [`scene`]: a flat list of world-space triangles with provenance and
 //!   attributes, loaded from OBJ, glTF, PLY or STL, or made from arrays;
 //! - [`bvh`]: the acceleration structure over a scene;
@@ -38,6 +39,7 @@ pub mod error;
 pub mod generate;
 pub mod intersect;
 pub mod output;
+pub mod proximity;
 pub mod query;
 pub mod random;
 pub mod ray;

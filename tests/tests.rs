@@ -21,6 +21,8 @@
 //! * [`camera`]: camera flags and files, `rays`.
 //! * [`render`]: `render`'s EXR channels and PNG previews, `rays | cast` against it.
 //! * [`pick`]: `pick` equals `render`'s pixels.
+//! * [`points`]: closest points, winding numbers and inside/outside through the
+//!   library, against brute force and independent sums.
 //! * [`gltf`]: glTF loading against an independent reading of the files; the
 //!   opt-in sweep of the shared assets (`RAYPICK_SHARED_ASSETS`, run with
 //!   `--ignored`).
@@ -56,6 +58,8 @@ mod kernels;
 mod meshes_ply_stl;
 #[path = "tests/pick.rs"]
 mod pick;
+#[path = "tests/points.rs"]
+mod points;
 #[path = "tests/ray_input.rs"]
 mod ray_input;
 #[path = "tests/rays.rs"]

@@ -3,10 +3,14 @@
 //! Every command and every library caller asks its question through this layer:
 //! [`Query`] says which question, [`Cull`] which sides count, and [`Traced`] is the
 //! answer for one ray. The counting rule for `count` lives in [`crossing`].
+//! Questions asked of points (closest point, signed distance, inside, winding
+//! number) are answered by [`Points`] ([`point`]).
 
 pub mod crossing;
+pub mod point;
 mod tracer;
 
+pub use point::{PointAnswer, PointQuery, Points, Sign, WindingAccuracy};
 pub use tracer::Tracer;
 
 use crate::bvh::Hit;
