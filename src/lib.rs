@@ -6,12 +6,13 @@
 //! - [`intersect`]: ray-triangle kernels (watertight, and the seed method);
 //! - [`scene`]: a flat list of world-space triangles with provenance and
 //!   attributes, loaded from OBJ, glTF, PLY or STL, or made from arrays;
+//! - [`grid`]: regular grids of sample points over a box, evaluated in slabs;
 //! - [`bvh`]: the acceleration structure over a scene;
 //! - [`surface`]: a hit turned into everything a record holds;
 //! - [`query`]: the questions asked of rays (closest, any, all, count), answered
 //!   by a [`query::Tracer`]; [`engine`] sets one up from a file;
 //! - [`rays`]: ray sources (CSV, JSON Lines, JSON, cameras);
-//! - [`output`]: sinks (hit records, EXR, PNG) and where their bytes go;
+//! - [`output`]: sinks (hit records, EXR, PNG, grid arrays) and where their bytes go;
 //! - [`stream`] and [`render`]: the pipelines that connect sources to sinks.
 //!
 //! ```
@@ -36,6 +37,7 @@ pub mod bvh;
 pub mod engine;
 pub mod error;
 pub mod generate;
+pub mod grid;
 pub mod intersect;
 pub mod output;
 pub mod query;

@@ -23,12 +23,18 @@ impl Destination {
         match path {
             Some(p) if p != Path::new("-") => {
                 let f = std::fs::File::create(p).map_err(|e| Error::io(p, e))?;
-                Ok(Destination {
-                    path: p.to_path_buf(),
-                    inner: Box::new(std::io::BufWriter::with_capacity(BUFFER, f)),
-                })
+                Ok(Destination::file(p, f))
             }
             _ => Ok(Destination::stdout()),
+        }
+    }
+
+    /// Writes to a file opened elsewhere (a temporary file, say); messages name
+    /// `path`.
+    pub fn file(path: &Path, file: std::fs::File) -> Destination {
+        Destination {
+            path: path.to_path_buf(),
+            inner: Box::new(std::io::BufWriter::with_capacity(BUFFER, file)),
         }
     }
 

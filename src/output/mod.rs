@@ -5,11 +5,16 @@
 //! while the writer stays sequential (output order = input order). A new format is
 //! one file and one arm in [`OutputFormat`]. The [`Schema`] fixes the fields and
 //! their order once per run (docs/hit-records.md).
+//!
+//! The other outputs are whole arrays: render passes ([`exr`], [`png`]) and the
+//! values of a grid ([`npy`]: NumPy `.npy` files, or raw values with a JSON
+//! sidecar, streamed slab by slab).
 
 pub mod csv;
 mod destination;
 pub mod exr;
 pub mod jsonl;
+pub mod npy;
 mod pixel;
 pub mod png;
 
