@@ -10,6 +10,8 @@
 //! - [`surface`]: a hit turned into everything a record holds;
 //! - [`query`]: the questions asked of rays (closest, any, all, count), answered
 //!   by a [`query::Tracer`]; [`engine`] sets one up from a file;
+//! - [`source`]: what every input has in common: items in input order, a chunk
+//!   at a time, and reading them ahead on a thread of their own;
 //! - [`rays`]: ray sources (CSV, JSON Lines, JSON, cameras);
 //! - [`output`]: sinks (hit records, EXR, PNG) and where their bytes go;
 //! - [`stream`] and [`render`]: the pipelines that connect sources to sinks.
@@ -44,6 +46,7 @@ pub mod ray;
 pub mod rays;
 pub mod render;
 pub mod scene;
+pub mod source;
 pub mod stream;
 pub mod surface;
 

@@ -13,7 +13,7 @@ use super::{engine, load_scene};
 use crate::cli::config::{Common, Pick};
 use raypick::Error;
 use raypick::rays::camera::Camera;
-use raypick::rays::{InputRay, LineReader, Ray, RayDefaults, RaySource};
+use raypick::rays::{InputRay, LineReader, Ray, RayDefaults, Source};
 use raypick::stream::OnError;
 use std::io::BufReader;
 use std::time::Instant;
@@ -84,7 +84,7 @@ enum Pixels {
     Stdin { reader: LineReader, buf: Vec<u8> },
 }
 
-/// Pixel rays as a [`RaySource`] for the cast pipeline.
+/// Pixel rays as a [`RaySource`](raypick::rays::RaySource) for the cast pipeline.
 struct PixelSource {
     camera: Camera,
     defaults: RayDefaults,
@@ -140,7 +140,7 @@ impl PixelSource {
     }
 }
 
-impl RaySource for PixelSource {
+impl Source<InputRay> for PixelSource {
     fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
         let start = out.len();
         while out.len() - start < max {

@@ -9,7 +9,7 @@
 //! are skipped but counted for line numbers. Quoted cells (RFC 4180, within one line)
 //! are understood, so ids may hold commas or spaces.
 
-use super::{InputRay, LineReader, RayDefaults, RayId, RaySource, make_ray, parse_number};
+use super::{InputRay, LineReader, RayDefaults, RayId, Source, make_ray, parse_number};
 use crate::Error;
 use rayon::prelude::*;
 
@@ -282,7 +282,7 @@ fn separator_hint(text: &str, sep: Separator) -> &'static str {
     }
 }
 
-impl RaySource for CsvSource {
+impl Source<InputRay> for CsvSource {
     fn carries_ids(&self) -> Option<bool> {
         self.columns.as_ref().map(|c| c.id.is_some())
     }

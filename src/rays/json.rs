@@ -11,9 +11,7 @@
 //! them: a good line takes the fast typed path, and a bad one is looked at again
 //! as plain JSON to say what is wrong with it.
 
-use super::{
-    InputRay, LineReader, MAX_LINE, RayDefaults, RayId, RaySource, make_ray, parse_number,
-};
+use super::{InputRay, LineReader, MAX_LINE, RayDefaults, RayId, Source, make_ray, parse_number};
 use crate::Error;
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -307,7 +305,7 @@ impl JsonlSource {
     }
 }
 
-impl RaySource for JsonlSource {
+impl Source<InputRay> for JsonlSource {
     fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
         // The chunk's lines go into one buffer (no allocation per line); each line
         // is then parsed in parallel from a slice of it.
@@ -472,7 +470,7 @@ impl JsonArraySource {
     }
 }
 
-impl RaySource for JsonArraySource {
+impl Source<InputRay> for JsonArraySource {
     fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
         if self.state == ArrayState::Start {
             match self.peek()? {

@@ -7,13 +7,13 @@
 //! the line splitting is sequential and cheap. A bad line is an [`InputRay`] whose
 //! `ray` is `Err(message)`; the caller decides whether it stops the run.
 
-pub mod ahead;
 pub mod camera;
 pub mod csv;
 pub mod json;
 pub mod order;
 
 use crate::Error;
+pub use crate::source::Source;
 use glam::Vec3;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -77,22 +77,11 @@ impl Default for RayDefaults {
     }
 }
 
-/// Anything that yields rays in order, a chunk at a time.
-pub trait RaySource: Send {
-    /// Appends up to `max` rays to `out`; returns false once the input is exhausted
-    /// and nothing was appended. Errors here are fatal (I/O, a bad header).
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error>;
+/// Anything that yields rays in input order, a chunk at a time: a
+/// [`Source`] of [`InputRay`]s (see there for the contract).
+pub trait RaySource: Source<InputRay> {}
 
-    /// The name used in messages (`rays.csv`, `<stdin>`).
-    fn name(&self) -> &str;
-
-    /// Whether the rays carry user ids, when the source knows it for the whole
-    /// input once its first chunk is read (CSV: the header has an `id` column);
-    /// `None` when only the rays themselves tell (JSON).
-    fn carries_ids(&self) -> Option<bool> {
-        None
-    }
-}
+impl<S: Source<InputRay> + ?Sized> RaySource for S {}
 
 /// Input formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,12 +1,13 @@
-//! Read-ahead: a ray source read on a thread of its own, a bounded number of
-//! chunks ahead of the caller.
+//! Read-ahead: a source read on a thread of its own, a bounded number of chunks
+//! ahead of the caller.
 //!
-//! `cast` wraps its source in a [`ReadAhead`] before it loads the mesh, so the rays
-//! are read and parsed while the mesh loads, the BVH builds and earlier chunks are
-//! traced. The reader is a plain `std::thread`, never a rayon worker: it may block
-//! on a slow stdin without holding a worker that the BVH build or the tracing waits
-//! for (a read-ahead on a rayon worker once deadlocked with `--threads 1`). The
-//! parsing inside the source still runs on the rayon pool; those jobs never block.
+//! `cast` wraps its ray source in a [`ReadAhead`] before it loads the mesh, so the
+//! rays are read and parsed while the mesh loads, the BVH builds and earlier chunks
+//! are traced; any other [`Source`] (query points) can be read ahead the same way.
+//! The reader is a plain `std::thread`, never a rayon worker: it may block on a
+//! slow stdin without holding a worker that the BVH build or the tracing waits for
+//! (a read-ahead on a rayon worker once deadlocked with `--threads 1`). The parsing
+//! inside the source still runs on the rayon pool; those jobs never block.
 //!
 //! Memory stays bounded: at most `ahead` chunks wait in the channel, one is being
 //! read and one is with the caller. Chunks, errors and the end of input reach the
@@ -15,31 +16,36 @@
 //! run by more than one blocking read: once the caller drops the [`ReadAhead`], its
 //! next send fails and it stops (the process may also simply exit while it waits).
 
-use super::{InputRay, RaySource};
+use super::Source;
 use crate::Error;
 use std::sync::mpsc::{Receiver, SyncSender, TryRecvError, sync_channel};
 
 /// What the reader sends: a chunk, the end of input (`None`), a fatal error, or the
 /// payload of a panic.
-type Message = std::thread::Result<Result<Option<Vec<InputRay>>, Error>>;
+type Message<T> = std::thread::Result<Result<Option<Vec<T>>, Error>>;
 
-/// A [`RaySource`] whose chunks are read ahead on their own thread.
-pub struct ReadAhead {
+/// A [`Source`] whose chunks are read ahead on their own thread.
+pub struct ReadAhead<T: Send + 'static> {
     name: String,
     max: usize,
-    chunks: Receiver<Message>,
+    chunks: Receiver<Message<T>>,
     /// Emptied chunk vectors go back to the reader, so their memory is reused.
-    spare: SyncSender<Vec<InputRay>>,
+    spare: SyncSender<Vec<T>>,
     done: bool,
-    /// The source's [`RaySource::carries_ids`], sent once after its first chunk.
+    /// The source's [`Source::carries_ids`], sent once after its first chunk.
     ids: Receiver<Option<bool>>,
     ids_known: std::cell::OnceCell<Option<bool>>,
 }
 
-impl ReadAhead {
-    /// Starts reading `source` in chunks of `max` rays, at most `ahead` chunks
-    /// ahead of [`RaySource::next_chunk`] (whose `max` is then this one).
-    pub fn spawn(source: Box<dyn RaySource>, max: usize, ahead: usize) -> Result<Self, Error> {
+impl<T: Send + 'static> ReadAhead<T> {
+    /// Starts reading `source` in chunks of `max` items, at most `ahead` chunks
+    /// ahead of [`Source::next_chunk`] (whose `max` is then this one). A boxed
+    /// source (`Box<dyn RaySource>`) is a source too.
+    pub fn spawn<S: Source<T> + 'static>(
+        source: S,
+        max: usize,
+        ahead: usize,
+    ) -> Result<Self, Error> {
         let name = source.name().to_string();
         Self::open_and_spawn(name, max, ahead, move || Ok(source))
     }
@@ -47,16 +53,16 @@ impl ReadAhead {
     /// [`ReadAhead::spawn`] of the source `open` returns, opened on the reading
     /// thread: opening may block (format detection waits for the first bytes of a
     /// pipe), and the caller goes on meanwhile. An error from `open` is the first
-    /// thing [`RaySource::next_chunk`] returns. `name` is the source's name for
+    /// thing [`Source::next_chunk`] returns. `name` is the source's name for
     /// messages until it is open.
-    pub fn open_and_spawn(
+    pub fn open_and_spawn<S: Source<T> + 'static>(
         name: String,
         max: usize,
         ahead: usize,
-        open: impl FnOnce() -> Result<Box<dyn RaySource>, Error> + Send + 'static,
+        open: impl FnOnce() -> Result<S, Error> + Send + 'static,
     ) -> Result<Self, Error> {
-        let (tx, chunks) = sync_channel::<Message>(ahead);
-        let (spare, spares) = sync_channel::<Vec<InputRay>>(ahead + 2);
+        let (tx, chunks) = sync_channel::<Message<T>>(ahead);
+        let (spare, spares) = sync_channel::<Vec<T>>(ahead + 2);
         let (ids_to, ids) = sync_channel::<Option<bool>>(1);
         std::thread::Builder::new()
             .name("raypick-read".into())
@@ -92,7 +98,7 @@ impl ReadAhead {
                     }
                 }
             })
-            .map_err(|e| Error::usage(format!("could not start the ray reader thread: {e}")))?;
+            .map_err(|e| Error::usage(format!("could not start the input reader thread: {e}")))?;
         Ok(ReadAhead {
             name,
             max,
@@ -105,8 +111,8 @@ impl ReadAhead {
     }
 }
 
-impl RaySource for ReadAhead {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+impl<T: Send + 'static> Source<T> for ReadAhead<T> {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<T>) -> Result<bool, Error> {
         debug_assert_eq!(
             max, self.max,
             "a ReadAhead reads chunks of the size it was given"
@@ -119,7 +125,7 @@ impl RaySource for ReadAhead {
             // The reader sends its last message before it stops, so this is a bug.
             Err(_) => {
                 self.done = true;
-                return Err(Error::usage("internal error: the ray reader stopped"));
+                return Err(Error::usage("internal error: the input reader stopped"));
             }
         };
         match msg {
@@ -159,12 +165,12 @@ impl RaySource for ReadAhead {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rays::{RayDefaults, make_ray};
+    use crate::rays::{InputRay, RayDefaults, RaySource};
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::{Arc, mpsc};
     use std::time::Duration;
 
-    /// Hands out `n` rays, `per` at a time, then fails if `fail` is set.
+    /// Hands out the numbers below `n`, `per` at a time, then fails if `fail` is set.
     struct Counting {
         next: u64,
         n: u64,
@@ -172,8 +178,8 @@ mod tests {
         fail: bool,
     }
 
-    impl RaySource for Counting {
-        fn next_chunk(&mut self, _max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+    impl Source<u64> for Counting {
+        fn next_chunk(&mut self, _max: usize, out: &mut Vec<u64>) -> Result<bool, Error> {
             if self.next == self.n {
                 if self.fail {
                     return Err(Error::usage("stop"));
@@ -181,21 +187,7 @@ mod tests {
                 return Ok(false);
             }
             let end = (self.next + self.per).min(self.n);
-            for i in self.next..end {
-                out.push(InputRay {
-                    index: i,
-                    line: i + 1,
-                    id: None,
-                    pixel: None,
-                    ray: make_ray(
-                        [0.0; 3],
-                        [0.0, 0.0, 1.0],
-                        None,
-                        None,
-                        &RayDefaults::default(),
-                    ),
-                });
-            }
+            out.extend(self.next..end);
             self.next = end;
             Ok(true)
         }
@@ -205,14 +197,22 @@ mod tests {
         }
     }
 
-    fn drain(mut r: ReadAhead) -> (Vec<u64>, Result<(), Error>) {
+    fn counting(n: u64, fail: bool) -> Counting {
+        Counting {
+            next: 0,
+            n,
+            per: 4,
+            fail,
+        }
+    }
+
+    fn drain(mut r: ReadAhead<u64>) -> (Vec<u64>, Result<(), Error>) {
         let mut seen = Vec::new();
         let mut chunk = Vec::new();
         loop {
             match r.next_chunk(4, &mut chunk) {
                 Ok(true) => {
-                    seen.extend(chunk.iter().map(|r| r.index));
-                    chunk.clear();
+                    seen.append(&mut chunk);
                 }
                 Ok(false) => return (seen, Ok(())),
                 Err(e) => return (seen, Err(e)),
@@ -222,13 +222,7 @@ mod tests {
 
     #[test]
     fn chunks_arrive_in_order_then_the_end() {
-        let src = Counting {
-            next: 0,
-            n: 10,
-            per: 4,
-            fail: false,
-        };
-        let r = ReadAhead::spawn(Box::new(src), 4, 1).unwrap();
+        let r = ReadAhead::spawn(counting(10, false), 4, 1).unwrap();
         assert_eq!(r.name(), "counting");
         let (seen, end) = drain(r);
         assert_eq!(seen, (0..10).collect::<Vec<_>>());
@@ -237,15 +231,74 @@ mod tests {
 
     #[test]
     fn an_error_comes_after_the_chunks_before_it() {
-        let src = Counting {
-            next: 0,
-            n: 7,
-            per: 4,
-            fail: true,
-        };
-        let (seen, end) = drain(ReadAhead::spawn(Box::new(src), 4, 2).unwrap());
+        let (seen, end) = drain(ReadAhead::spawn(counting(7, true), 4, 2).unwrap());
         assert_eq!(seen.len(), 7);
         assert!(end.unwrap_err().to_string().contains("stop"));
+    }
+
+    #[test]
+    fn an_error_opening_the_source_comes_first() {
+        let r = ReadAhead::<u64>::open_and_spawn("late".into(), 4, 1, || {
+            Err::<Counting, _>(Error::usage("cannot open"))
+        })
+        .unwrap();
+        assert_eq!(r.name(), "late");
+        let (seen, end) = drain(r);
+        assert!(seen.is_empty());
+        assert!(end.unwrap_err().to_string().contains("cannot open"));
+    }
+
+    /// Panics in its second chunk.
+    struct Panicking(u32);
+
+    impl Source<u64> for Panicking {
+        fn next_chunk(&mut self, _max: usize, out: &mut Vec<u64>) -> Result<bool, Error> {
+            self.0 += 1;
+            assert!(self.0 < 2, "the source broke");
+            out.push(1);
+            Ok(true)
+        }
+
+        fn name(&self) -> &str {
+            "panicking"
+        }
+    }
+
+    #[test]
+    fn a_panic_in_the_reader_is_resumed_by_the_caller() {
+        let mut r = ReadAhead::spawn(Panicking(0), 4, 1).unwrap();
+        let mut chunk = Vec::new();
+        assert!(r.next_chunk(4, &mut chunk).unwrap());
+        let payload = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            let _ = r.next_chunk(4, &mut chunk);
+        }))
+        .unwrap_err();
+        let message = payload.downcast_ref::<&str>().copied();
+        assert_eq!(message, Some("the source broke"));
+    }
+
+    #[test]
+    fn a_boxed_ray_source_is_read_ahead_with_its_ids() {
+        let text = "ox,oy,oz,dx,dy,dz,id\n0,0,0,0,0,1,a\n1,0,0,0,0,1,b\n";
+        let open = move || {
+            crate::rays::open_reader(
+                "rays.csv".into(),
+                Box::new(std::io::Cursor::new(text)),
+                None,
+                None,
+                RayDefaults::default(),
+            )
+        };
+        let mut r = ReadAhead::open_and_spawn("rays.csv".into(), 8, 1, open).unwrap();
+        let source: &mut dyn RaySource = &mut r;
+        let mut chunk: Vec<InputRay> = Vec::new();
+        assert!(source.next_chunk(8, &mut chunk).unwrap());
+        assert_eq!(source.carries_ids(), Some(true));
+        let lines: Vec<u64> = chunk.iter().map(|r| r.line).collect();
+        assert_eq!(lines, [2, 3]);
+        assert!(chunk.iter().all(|r| r.ray.is_ok()));
+        chunk.clear();
+        assert!(!source.next_chunk(8, &mut chunk).unwrap());
     }
 
     /// Wraps a source, counting its `next_chunk` calls and saying on a channel when
@@ -257,8 +310,8 @@ mod tests {
         dropped: Option<mpsc::Sender<()>>,
     }
 
-    impl<S: RaySource> RaySource for Watched<S> {
-        fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+    impl<S: Source<u64>> Source<u64> for Watched<S> {
+        fn next_chunk(&mut self, max: usize, out: &mut Vec<u64>) -> Result<bool, Error> {
             self.calls.fetch_add(1, Ordering::SeqCst);
             self.inner.next_chunk(max, out)
         }
@@ -282,16 +335,11 @@ mod tests {
         let calls = Arc::new(AtomicUsize::new(0));
         let (dropped, stopped) = mpsc::channel();
         let src = Watched {
-            inner: Counting {
-                next: 0,
-                n: u64::MAX,
-                per: 4,
-                fail: false,
-            },
+            inner: counting(u64::MAX, false),
             calls: Arc::clone(&calls),
             dropped: Some(dropped),
         };
-        let mut r = ReadAhead::spawn(Box::new(src), 4, ahead).unwrap();
+        let mut r = ReadAhead::spawn(src, 4, ahead).unwrap();
         let mut chunk = Vec::new();
         assert!(r.next_chunk(4, &mut chunk).unwrap());
         drop(r);
