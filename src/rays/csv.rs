@@ -9,9 +9,11 @@
 //! are skipped but counted for line numbers. Quoted cells (RFC 4180, within one line)
 //! are understood, so ids may hold commas or spaces.
 
-use super::{InputRay, LineReader, RayDefaults, RayId, Source, make_ray, parse_number};
+use super::{
+    ChunkLine, InputRay, LineReader, RayDefaults, RayId, Source, make_ray, parse_chunk,
+    parse_number,
+};
 use crate::Error;
-use rayon::prelude::*;
 
 /// How the cells of a line are separated; one file uses one separator, the one
 /// its first line that is neither blank nor a comment shows.
@@ -124,7 +126,7 @@ impl CsvSource {
 
 /// Whether a first line is a header: more of its cells are names (not numbers,
 /// not empty) than numbers. `1,2,x,0,0,1` is a ray with a typo, not a header.
-fn is_header(cells: &[String]) -> bool {
+pub(crate) fn is_header(cells: &[String]) -> bool {
     let numbers = cells.iter().filter(|c| number(c).is_some()).count();
     let names = cells
         .iter()
@@ -160,10 +162,28 @@ fn header_columns(cells: &[String], sep: Separator) -> Result<Columns, String> {
 
 /// `the header has no "oz" (did you mean "o_z"?) or "dz" column; found: ...`.
 fn header_error(cells: &[String], missing: &[&str]) -> String {
-    let meant = suggestions(missing, cells);
+    missing_columns(
+        cells,
+        missing,
+        &suggestions(missing, cells),
+        "a header needs ox, oy, oz, dx, dy, dz and may have tmin, tmax, id",
+        " (this looks like JSON: --input-format jsonl or json reads it)",
+    )
+}
+
+/// The message for a header without the `missing` columns: each named with the
+/// cell the user probably `meant` for it, the cells found, what a header `needs`,
+/// and `json_hint` when the line looks like JSON.
+pub(crate) fn missing_columns(
+    cells: &[String],
+    missing: &[&str],
+    meant: &[Option<&str>],
+    needs: &str,
+    json_hint: &str,
+) -> String {
     let named: Vec<String> = missing
         .iter()
-        .zip(&meant)
+        .zip(meant)
         .map(|(n, m)| match m {
             Some(c) => format!("{n:?} (did you mean {}?)", shown(c)),
             None => format!("{n:?}"),
@@ -180,13 +200,12 @@ fn header_error(cells: &[String], missing: &[&str]) -> String {
         found.push(format!("... ({} cells)", cells.len()));
     }
     let json = if cells.first().is_some_and(|c| c.starts_with(['{', '['])) {
-        " (this looks like JSON: --input-format jsonl or json reads it)"
+        json_hint
     } else {
         ""
     };
     format!(
-        "the header has no {list} column; found: {}; a header needs ox, oy, oz, dx, dy, dz \
-         and may have tmin, tmax, id{json}",
+        "the header has no {list} column; found: {}; {needs}{json}",
         found.join(", ")
     )
 }
@@ -196,28 +215,47 @@ fn header_error(cells: &[String], missing: &[&str]) -> String {
 /// `O.X`) or spelt out (`origin_x`, `dir_x`), else one edit away (`oxx`, `xo`,
 /// `x`). Cells that are themselves column names are not suggested.
 fn suggestions<'a>(missing: &[&str], cells: &'a [String]) -> Vec<Option<&'a str>> {
-    let mut pairs: Vec<(usize, usize, usize)> = Vec::new();
-    for (m, name) in missing.iter().enumerate() {
+    closest_cells(missing, cells, &KNOWN, |name, cell| {
         let (start, axis) = name.split_at(1);
         let word = if start == "o" { "origin" } else { "direction" };
+        let norm = normalised(cell);
+        let spelt = norm
+            .strip_suffix(axis)
+            .is_some_and(|w| !w.is_empty() && word.starts_with(w));
+        let d = if norm == *name || spelt {
+            0
+        } else {
+            distance(&norm, name).min(distance(&cell.to_lowercase(), name))
+        };
+        (d <= 1).then_some(d)
+    })
+}
+
+/// A cell's letters and digits, in lower case: `O_X` and `o.x` are `ox`.
+pub(crate) fn normalised(cell: &str) -> String {
+    cell.chars()
+        .filter(char::is_ascii_alphanumeric)
+        .map(|ch| ch.to_ascii_lowercase())
+        .collect()
+}
+
+/// For each of the `missing` columns, the cell nearest to it by `score` (the
+/// distance of a cell from a name, None when too far), closest pairs first, each
+/// cell given to one column at most. Cells that are `known` column names are never
+/// suggested.
+pub(crate) fn closest_cells<'a>(
+    missing: &[&str],
+    cells: &'a [String],
+    known: &[&str],
+    score: impl Fn(&str, &str) -> Option<usize>,
+) -> Vec<Option<&'a str>> {
+    let mut pairs: Vec<(usize, usize, usize)> = Vec::new();
+    for (m, name) in missing.iter().enumerate() {
         for (k, c) in cells.iter().enumerate() {
-            if KNOWN.iter().any(|n| c.eq_ignore_ascii_case(n)) {
+            if known.iter().any(|n| c.eq_ignore_ascii_case(n)) {
                 continue;
             }
-            let norm: String = c
-                .chars()
-                .filter(char::is_ascii_alphanumeric)
-                .map(|ch| ch.to_ascii_lowercase())
-                .collect();
-            let spelt = norm
-                .strip_suffix(axis)
-                .is_some_and(|w| !w.is_empty() && word.starts_with(w));
-            let d = if norm == *name || spelt {
-                0
-            } else {
-                distance(&norm, name).min(distance(&c.to_lowercase(), name))
-            };
-            if d <= 1 {
+            if let Some(d) = score(name, c) {
                 pairs.push((d, m, k));
             }
         }
@@ -235,7 +273,7 @@ fn suggestions<'a>(missing: &[&str], cells: &'a [String]) -> Vec<Option<&'a str>
 }
 
 /// Edit distance with adjacent transpositions (optimal string alignment).
-fn distance(a: &str, b: &str) -> usize {
+pub(crate) fn distance(a: &str, b: &str) -> usize {
     let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
     let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
     for (i, row) in d.iter_mut().enumerate() {
@@ -260,7 +298,7 @@ fn distance(a: &str, b: &str) -> usize {
 }
 
 /// A cell as a message quotes it: `"x"`, cut short when long.
-fn shown(cell: &str) -> String {
+pub(crate) fn shown(cell: &str) -> String {
     const MAX: usize = 40;
     match cell.char_indices().nth(MAX) {
         Some((i, _)) => format!("{:?}...", &cell[..i]),
@@ -270,7 +308,7 @@ fn shown(cell: &str) -> String {
 
 /// Why a line has the wrong number of cells, when it seems to use the other
 /// separator than the file's first line.
-fn separator_hint(text: &str, sep: Separator) -> &'static str {
+pub(crate) fn separator_hint(text: &str, sep: Separator) -> &'static str {
     match sep {
         Separator::Comma if !text.contains(',') && text.bytes().any(is_blank) => {
             " (cells in this file are separated by commas, as on its first line)"
@@ -298,47 +336,29 @@ impl Source<InputRay> for CsvSource {
         // parsing of each line then runs in parallel over slices of it.
         let mut text = std::mem::take(&mut self.text);
         text.clear();
-        let mut lines: Vec<(u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
+        let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
         if let Some((line, t)) = self.pending.take() {
             text.extend_from_slice(t.as_bytes());
-            lines.push((self.index, line, 0, text.len()));
+            lines.push(ChunkLine {
+                index: self.index,
+                line,
+                column: 1,
+                start: 0,
+                end: text.len(),
+            });
             self.index += 1;
         }
-        // A chunk ends where the buffered input ends: a co-process that writes one
-        // ray and waits for its answer is not kept waiting for a full chunk.
-        while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
-            let start = text.len();
-            let Some(line) = self.reader.append_line(&mut text)? else {
-                break;
-            };
-            let (a, b) = trimmed(&text, start);
-            if a == b || text[a] == b'#' {
-                text.truncate(start);
-                continue;
-            }
-            lines.push((self.index, line, a, b));
-            self.index += 1;
-        }
+        self.reader
+            .read_chunk(max, true, &mut self.index, &mut text, &mut lines)?;
         if lines.is_empty() {
             self.text = text;
             return Ok(false);
         }
         let cols = self.columns.as_ref().expect("header read");
         let defaults = &self.defaults;
-        let bytes = &text[..];
-        out.par_extend(
-            lines
-                .par_iter()
-                .with_min_len(512)
-                .map(|&(index, line, a, b)| {
-                    let raw = &bytes[a..b];
-                    let t = match std::str::from_utf8(raw) {
-                        Ok(t) => std::borrow::Cow::Borrowed(t),
-                        Err(_) => String::from_utf8_lossy(raw),
-                    };
-                    parse_line(index, line, &t, cols, defaults)
-                }),
-        );
+        parse_chunk(&text, &lines, out, |l, t| {
+            parse_line(l.index, l.line, t, cols, defaults)
+        });
         self.text = text;
         Ok(true)
     }
@@ -349,7 +369,7 @@ impl Source<InputRay> for CsvSource {
 }
 
 /// The range of `text[start..]` without ASCII whitespace at either end.
-pub(super) fn trimmed(text: &[u8], start: usize) -> (usize, usize) {
+pub(crate) fn trimmed(text: &[u8], start: usize) -> (usize, usize) {
     let line = &text[start..];
     let t = line.trim_ascii_start();
     let a = start + (line.len() - t.len());
@@ -363,55 +383,20 @@ fn parse_line(
     cols: &Columns,
     defaults: &RayDefaults,
 ) -> InputRay {
-    // Lines without quotes (nearly all) are split in place; the cells are the same
-    // as `split_cells` gives, without an allocation per cell.
-    let owned;
-    let mut inline: [&str; 16] = [""; 16];
-    let mut heap: Vec<&str> = Vec::new();
-    let cells: &[&str] = if text.contains('"') {
-        owned = split_cells(text, cols.sep);
-        heap.extend(owned.iter().map(String::as_str));
-        &heap
-    } else {
-        let mut n = 0;
-        let mut push = |c| {
-            if n < inline.len() {
-                inline[n] = c;
-            } else {
-                if heap.is_empty() {
-                    heap.extend_from_slice(&inline);
-                }
-                heap.push(c);
-            }
-            n += 1;
-        };
-        let bytes = text.as_bytes();
-        match cols.sep {
-            Separator::Comma => {
-                let mut a = 0;
-                for i in memchr::memchr_iter(b',', bytes) {
-                    push(trim(&text[a..i]));
-                    a = i + 1;
-                }
-                push(trim(&text[a..]));
-            }
-            Separator::Whitespace => {
-                let mut i = 0;
-                while i < bytes.len() {
-                    if is_blank(bytes[i]) {
-                        i += 1;
-                        continue;
-                    }
-                    let a = i;
-                    while i < bytes.len() && !is_blank(bytes[i]) {
-                        i += 1;
-                    }
-                    push(&text[a..i]);
-                }
-            }
-        }
-        if heap.is_empty() { &inline[..n] } else { &heap }
-    };
+    with_cells(text, cols.sep, |cells| {
+        parse_cells(index, line, text, cells, cols, defaults)
+    })
+}
+
+/// The ray of a line split into `cells`.
+fn parse_cells(
+    index: u64,
+    line: u64,
+    text: &str,
+    cells: &[&str],
+    cols: &Columns,
+    defaults: &RayDefaults,
+) -> InputRay {
     let mut id = None;
     let ray = (|| {
         if cols.headerless && cells.len() != 6 && cells.len() != 8 {
@@ -482,12 +467,65 @@ fn parse_line(
     }
 }
 
+/// Calls `f` with the cells of `text`, as [`split_cells`] gives them. Lines without
+/// quotes (nearly all) are split in place, without an allocation per cell.
+pub(crate) fn with_cells<R>(text: &str, sep: Separator, f: impl FnOnce(&[&str]) -> R) -> R {
+    let owned;
+    let mut inline: [&str; 16] = [""; 16];
+    let mut heap: Vec<&str> = Vec::new();
+    let cells: &[&str] = if text.contains('"') {
+        owned = split_cells(text, sep);
+        heap.extend(owned.iter().map(String::as_str));
+        &heap
+    } else {
+        let mut n = 0;
+        let mut push = |c| {
+            if n < inline.len() {
+                inline[n] = c;
+            } else {
+                if heap.is_empty() {
+                    heap.extend_from_slice(&inline);
+                }
+                heap.push(c);
+            }
+            n += 1;
+        };
+        let bytes = text.as_bytes();
+        match sep {
+            Separator::Comma => {
+                let mut a = 0;
+                for i in memchr::memchr_iter(b',', bytes) {
+                    push(trim(&text[a..i]));
+                    a = i + 1;
+                }
+                push(trim(&text[a..]));
+            }
+            Separator::Whitespace => {
+                let mut i = 0;
+                while i < bytes.len() {
+                    if is_blank(bytes[i]) {
+                        i += 1;
+                        continue;
+                    }
+                    let a = i;
+                    while i < bytes.len() && !is_blank(bytes[i]) {
+                        i += 1;
+                    }
+                    push(&text[a..i]);
+                }
+            }
+        }
+        if heap.is_empty() { &inline[..n] } else { &heap }
+    };
+    f(cells)
+}
+
 /// [`parse_number`] without its allocation in the common case: whatever Rust's
 /// float parser accepts it reads the same way (plain decimals and exponents,
 /// `inf`, `infinity`, `nan` in any case, with a sign); anything else goes to
 /// `parse_number`.
 #[inline]
-fn number(s: &str) -> Option<f64> {
+pub(crate) fn number(s: &str) -> Option<f64> {
     let s = trim(s);
     if let Some(x) = plain_decimal(s) {
         return Some(x);

@@ -11,7 +11,10 @@
 //! them: a good line takes the fast typed path, and a bad one is looked at again
 //! as plain JSON to say what is wrong with it.
 
-use super::{InputRay, LineReader, MAX_LINE, RayDefaults, RayId, Source, make_ray, parse_number};
+use super::{
+    ChunkLine, InputRay, LineReader, MAX_LINE, RayDefaults, RayId, Source, make_ray, parse_chunk,
+    parse_number,
+};
 use crate::Error;
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -89,39 +92,17 @@ fn parse_object(
     let ray = match serde_json::from_str::<JsonRay>(text) {
         Ok(r) => (|| {
             if let Some(raw) = r.id {
-                if !scalar_id(raw) {
-                    return Err(id_error(raw.get()));
-                }
-                id = Some(RayId(raw.get().into()));
+                id = Some(json_id(raw)?);
             }
             let tmin = r.tmin.as_ref().map(|b| b.value("tmin")).transpose()?;
             let tmax = r.tmax.as_ref().map(|b| b.value("tmax")).transpose()?;
             make_ray(r.origin, r.direction, tmin, tmax, defaults)
         })(),
-        Err(_) if text.is_empty() => {
-            Err("an empty array element (one comma too many?)".to_string())
+        Err(typed) => {
+            let (l, message, i) = refusal(text, &typed, line, column, diagnose, "ray");
+            (line, id) = (l, i);
+            Err(message)
         }
-        // The typed reader's errors can mislead (it calls a fourth number in
-        // "origin" trailing characters): plain JSON tells bad syntax from a valid
-        // value that is not a ray.
-        Err(typed) => match serde_json::from_str::<Value>(text) {
-            Err(e) => {
-                let (l, c) = match e.line() {
-                    0 | 1 => (line, column + e.column().max(1) as u64 - 1),
-                    n => (line + n as u64 - 1, e.column() as u64),
-                };
-                line = l;
-                Err(syntax_error(&e, c))
-            }
-            Ok(v) => {
-                id = serde_json::from_str::<IdOnly>(text)
-                    .ok()
-                    .and_then(|o| o.id)
-                    .filter(|raw| scalar_id(raw))
-                    .map(|raw| RayId(raw.get().into()));
-                Err(data_error(&v, &typed))
-            }
-        },
     };
     InputRay {
         index,
@@ -132,7 +113,64 @@ fn parse_object(
     }
 }
 
-fn id_error(raw: &str) -> String {
+/// The `id` of an object: any JSON scalar, kept as its text.
+pub(crate) fn json_id(raw: &RawValue) -> Result<RayId, String> {
+    if scalar_id(raw) {
+        Ok(RayId(raw.get().into()))
+    } else {
+        Err(id_error(raw.get()))
+    }
+}
+
+/// Why an element that the typed reader refused with `typed` is bad, in the
+/// user's terms: the typed reader's errors can mislead (it calls a fourth number
+/// in an array of 3 trailing characters), so plain JSON tells bad syntax (reported
+/// at its own line and column; `line` and `column` are those of the element's
+/// first byte) from a valid value that is not a `kind` object (`diagnose` says
+/// what is wrong with it). Returns the line to report, the message, and the id of
+/// the element when it is valid JSON with a scalar `id`.
+pub(crate) fn refusal(
+    text: &str,
+    typed: &serde_json::Error,
+    line: u64,
+    column: u64,
+    diagnose: impl FnOnce(&Value) -> Option<String>,
+    kind: &str,
+) -> (u64, String, Option<RayId>) {
+    if text.is_empty() {
+        let message = "an empty array element (one comma too many?)".to_string();
+        return (line, message, None);
+    }
+    match serde_json::from_str::<Value>(text) {
+        Err(e) => {
+            let (l, c) = match e.line() {
+                0 | 1 => (line, column + e.column().max(1) as u64 - 1),
+                n => (line + n as u64 - 1, e.column() as u64),
+            };
+            (l, syntax_error(&e, c), None)
+        }
+        Ok(v) => {
+            let id = serde_json::from_str::<IdOnly>(text)
+                .ok()
+                .and_then(|o| o.id)
+                .filter(|raw| scalar_id(raw))
+                .map(|raw| RayId(raw.get().into()));
+            let s = bare_message(typed);
+            // Plain JSON keeps the last of two equal keys, so this one comes from
+            // serde.
+            let message = match s
+                .strip_prefix("duplicate field `")
+                .and_then(|r| r.strip_suffix('`'))
+            {
+                Some(name) => format!("the field {name:?} is given twice"),
+                None => diagnose(&v).unwrap_or_else(|| format!("not a valid {kind} object")),
+            };
+            (line, message, id)
+        }
+    }
+}
+
+pub(crate) fn id_error(raw: &str) -> String {
     let kind = if raw.starts_with('{') {
         "an object"
     } else {
@@ -179,19 +217,6 @@ fn syntax_error(e: &serde_json::Error, column: u64) -> String {
         }
     };
     format!("not valid JSON: {what} (column {column})")
-}
-
-/// What is wrong with `v`, valid JSON that the typed reader refused with `e`.
-fn data_error(v: &Value, e: &serde_json::Error) -> String {
-    let s = bare_message(e);
-    // Plain JSON keeps the last of two equal keys, so this one comes from serde.
-    if let Some(name) = s
-        .strip_prefix("duplicate field `")
-        .and_then(|r| r.strip_suffix('`'))
-    {
-        return format!("the field {name:?} is given twice");
-    }
-    diagnose(v).unwrap_or_else(|| "not a valid ray object".to_string())
 }
 
 /// The first thing wrong with `v` as a ray object, in the order of [`FIELDS`]; None
@@ -263,7 +288,7 @@ fn diagnose(v: &Value) -> Option<String> {
 /// A JSON value as a message names it: `null`, `true`, `a number (5)`,
 /// `a string ("a")`, `[0,0]` (short arrays as they are), `an array of 7 values`,
 /// `an object`.
-fn what(v: &Value) -> String {
+pub(crate) fn what(v: &Value) -> String {
     const MAX: usize = 40;
     match v {
         Value::Null => "null".to_string(),
@@ -311,37 +336,17 @@ impl Source<InputRay> for JsonlSource {
         // is then parsed in parallel from a slice of it.
         let mut text = std::mem::take(&mut self.text);
         text.clear();
-        // (ray index, line number, column of the first byte, text range)
-        let mut lines: Vec<(u64, u64, u64, usize, usize)> = Vec::with_capacity(max.min(1 << 16));
-        // A chunk ends where the buffered input ends: a co-process that writes one
-        // ray and waits for its answer is not kept waiting for a full chunk.
-        while lines.len() < max && (lines.is_empty() || self.reader.has_buffered()) {
-            let start = text.len();
-            let Some(line) = self.reader.append_line(&mut text)? else {
-                break;
-            };
-            let (a, b) = super::csv::trimmed(&text, start);
-            if a == b {
-                text.truncate(start);
-                continue;
-            }
-            lines.push((self.index, line, (a - start) as u64 + 1, a, b));
-            self.index += 1;
-        }
+        let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
+        self.reader
+            .read_chunk(max, false, &mut self.index, &mut text, &mut lines)?;
         if lines.is_empty() {
             self.text = text;
             return Ok(false);
         }
         let defaults = &self.defaults;
-        let bytes = &text[..];
-        out.par_extend(lines.par_iter().with_min_len(512).map(|&(i, l, c, a, b)| {
-            let raw = &bytes[a..b];
-            let t = match std::str::from_utf8(raw) {
-                Ok(t) => std::borrow::Cow::Borrowed(t),
-                Err(_) => String::from_utf8_lossy(raw),
-            };
-            parse_object(i, l, c, &t, defaults)
-        }));
+        parse_chunk(&text, &lines, out, |l, t| {
+            parse_object(l.index, l.line, l.column, t, defaults)
+        });
         self.text = text;
         Ok(true)
     }
@@ -353,12 +358,71 @@ impl Source<InputRay> for JsonlSource {
 
 /// A JSON array of ray objects, streamed element by element.
 pub struct JsonArraySource {
-    reader: LineReader,
+    elements: ArrayElements,
     defaults: RayDefaults,
+}
+
+impl JsonArraySource {
+    pub fn new(reader: LineReader, defaults: RayDefaults) -> JsonArraySource {
+        let not_an_array = NotAnArray {
+            object: "a JSON ray file must be an array of ray objects; one object per \
+                     line is JSON Lines (--input-format jsonl, or a .jsonl name)",
+            other: "a JSON ray file must be an array of ray objects",
+        };
+        JsonArraySource {
+            elements: ArrayElements::new(reader, not_an_array),
+            defaults,
+        }
+    }
+}
+
+impl Source<InputRay> for JsonArraySource {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+        let items = self.elements.next_elements(max)?;
+        if items.is_empty() {
+            return Ok(false);
+        }
+        let defaults = &self.defaults;
+        out.par_extend(
+            items
+                .into_par_iter()
+                .map(|e| parse_object(e.index, e.line, e.column, &e.text, defaults)),
+        );
+        Ok(true)
+    }
+
+    fn name(&self) -> &str {
+        self.elements.name()
+    }
+}
+
+/// What the messages say when a JSON file is not an array: `object` when it starts
+/// with `{` (JSON Lines, most likely), `other` otherwise.
+pub(crate) struct NotAnArray {
+    pub object: &'static str,
+    pub other: &'static str,
+}
+
+/// One element of a JSON array, as its text.
+pub(crate) struct Element {
+    /// Position in the array, from 0.
+    pub index: u64,
+    /// Line and 1-based column of its first byte.
+    pub line: u64,
+    pub column: u64,
+    pub text: String,
+}
+
+/// The elements of a JSON array, cut out of the input as it is read by a small
+/// scanner that tracks strings and nesting: memory holds a chunk of elements,
+/// never the whole array. What an element holds is for its parser to say.
+pub(crate) struct ArrayElements {
+    reader: LineReader,
     index: u64,
     state: ArrayState,
     /// Bytes read since the last newline: the 0-based column of the next byte.
     column: u64,
+    not_an_array: NotAnArray,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -370,15 +434,65 @@ enum ArrayState {
     Done,
 }
 
-impl JsonArraySource {
-    pub fn new(reader: LineReader, defaults: RayDefaults) -> JsonArraySource {
-        JsonArraySource {
+impl ArrayElements {
+    pub(crate) fn new(reader: LineReader, not_an_array: NotAnArray) -> ArrayElements {
+        ArrayElements {
             reader,
-            defaults,
             index: 0,
             state: ArrayState::Start,
             column: 0,
+            not_an_array,
         }
+    }
+
+    pub(crate) fn name(&self) -> &str {
+        self.reader.name()
+    }
+
+    /// The next elements, at most `max`, in order; none once the array is closed
+    /// (or the input is empty). Fatal errors: the input is not an array, the array
+    /// is not closed, an element is longer than [`MAX_LINE`], or data follows the
+    /// closing `]`.
+    pub(crate) fn next_elements(&mut self, max: usize) -> Result<Vec<Element>, Error> {
+        if self.state == ArrayState::Start {
+            match self.peek()? {
+                Some(b'[') => {
+                    self.consume_byte();
+                    self.state = ArrayState::Inside;
+                    if self.peek()? == Some(b']') {
+                        self.consume_byte();
+                        self.state = ArrayState::Done;
+                    }
+                }
+                None => self.state = ArrayState::Done,
+                Some(b'{') => return Err(self.error(self.not_an_array.object)),
+                Some(_) => return Err(self.error(self.not_an_array.other)),
+            }
+        }
+        let mut items = Vec::new();
+        while self.state == ArrayState::Inside && items.len() < max {
+            self.peek()?;
+            let (line, column, text) = self.element()?;
+            items.push(Element {
+                index: self.index,
+                line,
+                column,
+                text,
+            });
+            self.index += 1;
+            match self.peek()? {
+                Some(b',') => self.consume_byte(),
+                Some(b']') => {
+                    self.consume_byte();
+                    self.state = ArrayState::Done;
+                    if self.peek()?.is_some() {
+                        return Err(self.error("unexpected data after the closing ]"));
+                    }
+                }
+                _ => return Err(self.error("expected , or ] in the JSON array")),
+            }
+        }
+        Ok(items)
     }
 
     /// Consumes the byte [`peek`](Self::peek) returned (never a newline).
@@ -467,65 +581,6 @@ impl JsonArraySource {
                 ));
             }
         }
-    }
-}
-
-impl Source<InputRay> for JsonArraySource {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
-        if self.state == ArrayState::Start {
-            match self.peek()? {
-                Some(b'[') => {
-                    self.consume_byte();
-                    self.state = ArrayState::Inside;
-                    if self.peek()? == Some(b']') {
-                        self.consume_byte();
-                        self.state = ArrayState::Done;
-                    }
-                }
-                None => self.state = ArrayState::Done,
-                Some(b'{') => {
-                    return Err(self.error(
-                        "a JSON ray file must be an array of ray objects; one object per \
-                         line is JSON Lines (--input-format jsonl, or a .jsonl name)",
-                    ));
-                }
-                Some(_) => {
-                    return Err(self.error("a JSON ray file must be an array of ray objects"));
-                }
-            }
-        }
-        let mut items: Vec<(u64, u64, u64, String)> = Vec::new();
-        while self.state == ArrayState::Inside && items.len() < max {
-            self.peek()?;
-            let (line, column, text) = self.element()?;
-            items.push((self.index, line, column, text));
-            self.index += 1;
-            match self.peek()? {
-                Some(b',') => self.consume_byte(),
-                Some(b']') => {
-                    self.consume_byte();
-                    self.state = ArrayState::Done;
-                    if self.peek()?.is_some() {
-                        return Err(self.error("unexpected data after the closing ]"));
-                    }
-                }
-                _ => return Err(self.error("expected , or ] in the JSON array")),
-            }
-        }
-        if items.is_empty() {
-            return Ok(false);
-        }
-        let defaults = &self.defaults;
-        out.par_extend(
-            items
-                .into_par_iter()
-                .map(|(i, l, c, t)| parse_object(i, l, c, &t, defaults)),
-        );
-        Ok(true)
-    }
-
-    fn name(&self) -> &str {
-        self.reader.name()
     }
 }
 

@@ -370,6 +370,78 @@ impl LineReader {
     }
 }
 
+/// A line of a chunk, kept in the chunk's text buffer (one buffer for the whole
+/// chunk: no allocation per line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ChunkLine {
+    /// Position among the data lines, from 0.
+    pub index: u64,
+    /// 1-based line number in the file.
+    pub line: u64,
+    /// 1-based column of the line's first byte that is not whitespace.
+    pub column: u64,
+    /// The line in the chunk's text, without whitespace at either end.
+    pub start: usize,
+    pub end: usize,
+}
+
+impl LineReader {
+    /// Appends the next data lines to `text` and their places to `lines`, until
+    /// `lines` holds `max`, the input ends, or (once `lines` holds one) nothing more
+    /// is buffered: a co-process that writes one line and waits for its answer is
+    /// not kept waiting for a full chunk. Blank lines, and with `comments` lines
+    /// starting with `#` (after optional whitespace), are skipped but counted;
+    /// `index` numbers the data lines.
+    pub(crate) fn read_chunk(
+        &mut self,
+        max: usize,
+        comments: bool,
+        index: &mut u64,
+        text: &mut Vec<u8>,
+        lines: &mut Vec<ChunkLine>,
+    ) -> Result<(), Error> {
+        while lines.len() < max && (lines.is_empty() || self.has_buffered()) {
+            let start = text.len();
+            let Some(line) = self.append_line(text)? else {
+                break;
+            };
+            let (a, b) = csv::trimmed(text, start);
+            if a == b || (comments && text[a] == b'#') {
+                text.truncate(start);
+                continue;
+            }
+            lines.push(ChunkLine {
+                index: *index,
+                line,
+                column: (a - start) as u64 + 1,
+                start: a,
+                end: b,
+            });
+            *index += 1;
+        }
+        Ok(())
+    }
+}
+
+/// Parses every line of a chunk with `parse`, in parallel, and appends the results
+/// to `out` in input order. Bytes that are not UTF-8 are replaced, not refused.
+pub(crate) fn parse_chunk<T: Send>(
+    text: &[u8],
+    lines: &[ChunkLine],
+    out: &mut Vec<T>,
+    parse: impl Fn(&ChunkLine, &str) -> T + Sync + Send,
+) {
+    use rayon::prelude::*;
+    out.par_extend(lines.par_iter().with_min_len(512).map(|l| {
+        let raw = &text[l.start..l.end];
+        let t = match std::str::from_utf8(raw) {
+            Ok(t) => std::borrow::Cow::Borrowed(t),
+            Err(_) => String::from_utf8_lossy(raw),
+        };
+        parse(l, &t)
+    }));
+}
+
 /// Parses a number cell: plain decimal, exponent (`1e-3`, `2.5E+07`), and `inf`,
 /// `infinity`, `nan` in any case, with an optional sign; surrounding whitespace is
 /// ignored. (This is what Rust's float parser accepts.)
