@@ -19,7 +19,7 @@ pub enum Error {
     /// A mesh file is malformed.
     #[error("{path}: {message}")]
     Mesh { path: PathBuf, message: String },
-    /// A ray line is malformed: `rays.csv:17: ...`.
+    /// An input line (a ray, a query point) is malformed: `rays.csv:17: ...`.
     #[error("{source_name}:{line}: {message}")]
     Ray {
         source_name: String,

@@ -13,6 +13,7 @@
 //! - [`source`]: what every input has in common: items in input order, a chunk
 //!   at a time, and reading them ahead on a thread of their own;
 //! - [`rays`]: ray sources (CSV, JSON Lines, JSON, cameras);
+//! - [`points`]: query-point sources (CSV, JSON Lines, JSON);
 //! - [`output`]: sinks (hit records, EXR, PNG) and where their bytes go;
 //! - [`stream`] and [`render`]: the pipelines that connect sources to sinks.
 //!
@@ -40,6 +41,7 @@ pub mod error;
 pub mod generate;
 pub mod intersect;
 pub mod output;
+pub mod points;
 pub mod query;
 pub mod random;
 pub mod ray;

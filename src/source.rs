@@ -5,7 +5,8 @@
 //! [`Source`] trait is that contract, whatever the item; [`ahead::ReadAhead`] reads
 //! any source on a thread of its own, a bounded number of chunks ahead. The item
 //! types and their formats live with their layers: [`crate::rays`] for rays
-//! ([`crate::rays::RaySource`]).
+//! ([`crate::rays::RaySource`]), [`crate::points`] for query points
+//! ([`crate::points::PointSource`]).
 
 pub mod ahead;
 

@@ -6,6 +6,10 @@
 //! user's `id`, echoed back verbatim. Parsing of a chunk's lines runs in parallel;
 //! the line splitting is sequential and cheap. A bad line is an [`InputRay`] whose
 //! `ray` is `Err(message)`; the caller decides whether it stops the run.
+//!
+//! The line reading here ([`LineReader`], [`MAX_LINE`]) and the CSV and JSON
+//! helpers of [`csv`] and [`json`] also read the query points of
+//! [`crate::points`], so both inputs behave alike.
 
 pub mod camera;
 pub mod csv;
@@ -162,14 +166,7 @@ pub fn open(
     format: Option<RayFormat>,
     defaults: RayDefaults,
 ) -> Result<Box<dyn RaySource>, Error> {
-    let (name, reader): (String, Box<dyn Read + Send>) = match path {
-        None => ("<stdin>".to_string(), Box::new(std::io::stdin())),
-        Some(p) if p == Path::new("-") => ("<stdin>".to_string(), Box::new(std::io::stdin())),
-        Some(p) => {
-            let f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
-            (p.display().to_string(), Box::new(f))
-        }
-    };
+    let (name, reader) = open_input(path)?;
     open_reader(name, reader, path, format, defaults)
 }
 
@@ -182,16 +179,13 @@ pub fn open_reader(
     format: Option<RayFormat>,
     defaults: RayDefaults,
 ) -> Result<Box<dyn RaySource>, Error> {
-    let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), &name);
-    reader.skip_bom()?;
-    let by_ext = path.and_then(
-        |p| match p.extension()?.to_str()?.to_ascii_lowercase().as_str() {
-            "csv" => Some(RayFormat::Csv),
-            "jsonl" | "ndjson" => Some(RayFormat::Jsonl),
-            "json" => Some(RayFormat::Json),
-            _ => None,
-        },
-    );
+    let mut reader = line_reader(&name, reader)?;
+    let by_ext = path.and_then(|p| match extension(p)?.as_str() {
+        "csv" => Some(RayFormat::Csv),
+        "jsonl" | "ndjson" => Some(RayFormat::Jsonl),
+        "json" => Some(RayFormat::Json),
+        _ => None,
+    });
     let format = match format.or(by_ext) {
         Some(f) => f,
         None => match reader.first_non_blank_byte()? {
@@ -205,6 +199,31 @@ pub fn open_reader(
         RayFormat::Jsonl => Box::new(json::JsonlSource::new(reader, defaults)),
         RayFormat::Json => Box::new(json::JsonArraySource::new(reader, defaults)),
     })
+}
+
+/// The name and the bytes of an input named on the command line: stdin
+/// (`<stdin>`) for None or `-`, else the file.
+pub(crate) fn open_input(path: Option<&Path>) -> Result<(String, Box<dyn Read + Send>), Error> {
+    Ok(match path {
+        None => ("<stdin>".to_string(), Box::new(std::io::stdin())),
+        Some(p) if p == Path::new("-") => ("<stdin>".to_string(), Box::new(std::io::stdin())),
+        Some(p) => {
+            let f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
+            (p.display().to_string(), Box::new(f))
+        }
+    })
+}
+
+/// A buffered [`LineReader`] of `reader`, past a byte order mark if it has one.
+pub(crate) fn line_reader(name: &str, reader: Box<dyn Read + Send>) -> Result<LineReader, Error> {
+    let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), name);
+    reader.skip_bom()?;
+    Ok(reader)
+}
+
+/// A file name's extension in lower case.
+pub(crate) fn extension(path: &Path) -> Option<String> {
+    Some(path.extension()?.to_str()?.to_ascii_lowercase())
 }
 
 /// Longest input line accepted: a line this long is an error, not an allocation.
