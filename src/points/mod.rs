@@ -357,6 +357,53 @@ mod tests {
     }
 
     #[test]
+    fn no_input_makes_a_source_panic() {
+        // Random text from the characters the formats care about, in every format.
+        const PIECES: [&str; 24] = [
+            "0",
+            "1.5",
+            "-",
+            "e9",
+            ",",
+            " ",
+            "\t",
+            "\n",
+            "\r\n",
+            "#",
+            "\"",
+            "x",
+            "y,z",
+            "id",
+            "max_distance",
+            "{",
+            "}",
+            "[",
+            "]",
+            ":",
+            "\"point\"",
+            "inf",
+            "\u{e9}",
+            "\\",
+        ];
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for _ in 0..3000 {
+            let n = next() % 60;
+            let text: String = (0..n)
+                .map(|_| PIECES[(next() % PIECES.len() as u64) as usize])
+                .collect();
+            for name in ["p.csv", "p.jsonl", "p.json", "-"] {
+                let _ = read(name, text.as_bytes());
+            }
+        }
+    }
+
+    #[test]
     fn a_missing_file_is_an_error_naming_it() {
         let path = Path::new("/nonexistent/points.csv");
         let e = open(Some(path), None, PointDefaults::default())
