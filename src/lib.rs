@@ -11,8 +11,12 @@
 //! - [`bvh`]: the acceleration structure over a scene;
 //! - [`surface`]: a hit turned into everything a record holds;
 //! - [`query`]: the questions asked of rays (closest, any, all, count), answered
-//!   by a [`query::Tracer`]; [`engine`] sets one up from a file;
+//!   by a [`query::Tracer`], and of points (closest point, signed distance,
+//!   inside, winding number), by [`query::Points`]; [`engine`] sets one up from a file;
+//! - [`source`]: what every input has in common: items in input order, a chunk
+//!   at a time, and reading them ahead on a thread of their own;
 //! - [`rays`]: ray sources (CSV, JSON Lines, JSON, cameras);
+//! - [`points`]: query-point sources (CSV, JSON Lines, JSON);
 //! - [`output`]: sinks (hit records, EXR, PNG, grid arrays) and where their bytes go;
 //! - [`stream`] and [`render`]: the pipelines that connect sources to sinks.
 //!
@@ -41,13 +45,18 @@ pub mod generate;
 pub mod grid;
 pub mod intersect;
 pub mod output;
+<<<<<<< HEAD
 pub mod proximity;
+=======
+pub mod points;
+>>>>>>> wt-points
 pub mod query;
 pub mod random;
 pub mod ray;
 pub mod rays;
 pub mod render;
 pub mod scene;
+pub mod source;
 pub mod stream;
 pub mod surface;
 

@@ -6,14 +6,18 @@
 //! user's `id`, echoed back verbatim. Parsing of a chunk's lines runs in parallel;
 //! the line splitting is sequential and cheap. A bad line is an [`InputRay`] whose
 //! `ray` is `Err(message)`; the caller decides whether it stops the run.
+//!
+//! The line reading here ([`LineReader`], [`MAX_LINE`]) and the CSV and JSON
+//! helpers of [`csv`] and [`json`] also read the query points of
+//! [`crate::points`], so both inputs behave alike.
 
-pub mod ahead;
 pub mod camera;
 pub mod csv;
 pub mod json;
 pub mod order;
 
 use crate::Error;
+pub use crate::source::Source;
 use glam::Vec3;
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -77,22 +81,11 @@ impl Default for RayDefaults {
     }
 }
 
-/// Anything that yields rays in order, a chunk at a time.
-pub trait RaySource: Send {
-    /// Appends up to `max` rays to `out`; returns false once the input is exhausted
-    /// and nothing was appended. Errors here are fatal (I/O, a bad header).
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error>;
+/// Anything that yields rays in input order, a chunk at a time: a
+/// [`Source`] of [`InputRay`]s (see there for the contract).
+pub trait RaySource: Source<InputRay> {}
 
-    /// The name used in messages (`rays.csv`, `<stdin>`).
-    fn name(&self) -> &str;
-
-    /// Whether the rays carry user ids, when the source knows it for the whole
-    /// input once its first chunk is read (CSV: the header has an `id` column);
-    /// `None` when only the rays themselves tell (JSON).
-    fn carries_ids(&self) -> Option<bool> {
-        None
-    }
-}
+impl<S: Source<InputRay> + ?Sized> RaySource for S {}
 
 /// Input formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -173,14 +166,7 @@ pub fn open(
     format: Option<RayFormat>,
     defaults: RayDefaults,
 ) -> Result<Box<dyn RaySource>, Error> {
-    let (name, reader): (String, Box<dyn Read + Send>) = match path {
-        None => ("<stdin>".to_string(), Box::new(std::io::stdin())),
-        Some(p) if p == Path::new("-") => ("<stdin>".to_string(), Box::new(std::io::stdin())),
-        Some(p) => {
-            let f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
-            (p.display().to_string(), Box::new(f))
-        }
-    };
+    let (name, reader) = open_input(path)?;
     open_reader(name, reader, path, format, defaults)
 }
 
@@ -193,16 +179,13 @@ pub fn open_reader(
     format: Option<RayFormat>,
     defaults: RayDefaults,
 ) -> Result<Box<dyn RaySource>, Error> {
-    let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), &name);
-    reader.skip_bom()?;
-    let by_ext = path.and_then(
-        |p| match p.extension()?.to_str()?.to_ascii_lowercase().as_str() {
-            "csv" => Some(RayFormat::Csv),
-            "jsonl" | "ndjson" => Some(RayFormat::Jsonl),
-            "json" => Some(RayFormat::Json),
-            _ => None,
-        },
-    );
+    let mut reader = line_reader(&name, reader)?;
+    let by_ext = path.and_then(|p| match extension(p)?.as_str() {
+        "csv" => Some(RayFormat::Csv),
+        "jsonl" | "ndjson" => Some(RayFormat::Jsonl),
+        "json" => Some(RayFormat::Json),
+        _ => None,
+    });
     let format = match format.or(by_ext) {
         Some(f) => f,
         None => match reader.first_non_blank_byte()? {
@@ -216,6 +199,31 @@ pub fn open_reader(
         RayFormat::Jsonl => Box::new(json::JsonlSource::new(reader, defaults)),
         RayFormat::Json => Box::new(json::JsonArraySource::new(reader, defaults)),
     })
+}
+
+/// The name and the bytes of an input named on the command line: stdin
+/// (`<stdin>`) for None or `-`, else the file.
+pub(crate) fn open_input(path: Option<&Path>) -> Result<(String, Box<dyn Read + Send>), Error> {
+    Ok(match path {
+        None => ("<stdin>".to_string(), Box::new(std::io::stdin())),
+        Some(p) if p == Path::new("-") => ("<stdin>".to_string(), Box::new(std::io::stdin())),
+        Some(p) => {
+            let f = std::fs::File::open(p).map_err(|e| Error::io(p, e))?;
+            (p.display().to_string(), Box::new(f))
+        }
+    })
+}
+
+/// A buffered [`LineReader`] of `reader`, past a byte order mark if it has one.
+pub(crate) fn line_reader(name: &str, reader: Box<dyn Read + Send>) -> Result<LineReader, Error> {
+    let mut reader = LineReader::new(BufReader::with_capacity(1 << 20, reader), name);
+    reader.skip_bom()?;
+    Ok(reader)
+}
+
+/// A file name's extension in lower case.
+pub(crate) fn extension(path: &Path) -> Option<String> {
+    Some(path.extension()?.to_str()?.to_ascii_lowercase())
 }
 
 /// Longest input line accepted: a line this long is an error, not an allocation.
@@ -379,6 +387,78 @@ impl LineReader {
     pub fn add_lines(&mut self, n: u64) {
         self.line += n
     }
+}
+
+/// A line of a chunk, kept in the chunk's text buffer (one buffer for the whole
+/// chunk: no allocation per line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ChunkLine {
+    /// Position among the data lines, from 0.
+    pub index: u64,
+    /// 1-based line number in the file.
+    pub line: u64,
+    /// 1-based column of the line's first byte that is not whitespace.
+    pub column: u64,
+    /// The line in the chunk's text, without whitespace at either end.
+    pub start: usize,
+    pub end: usize,
+}
+
+impl LineReader {
+    /// Appends the next data lines to `text` and their places to `lines`, until
+    /// `lines` holds `max`, the input ends, or (once `lines` holds one) nothing more
+    /// is buffered: a co-process that writes one line and waits for its answer is
+    /// not kept waiting for a full chunk. Blank lines, and with `comments` lines
+    /// starting with `#` (after optional whitespace), are skipped but counted;
+    /// `index` numbers the data lines.
+    pub(crate) fn read_chunk(
+        &mut self,
+        max: usize,
+        comments: bool,
+        index: &mut u64,
+        text: &mut Vec<u8>,
+        lines: &mut Vec<ChunkLine>,
+    ) -> Result<(), Error> {
+        while lines.len() < max && (lines.is_empty() || self.has_buffered()) {
+            let start = text.len();
+            let Some(line) = self.append_line(text)? else {
+                break;
+            };
+            let (a, b) = csv::trimmed(text, start);
+            if a == b || (comments && text[a] == b'#') {
+                text.truncate(start);
+                continue;
+            }
+            lines.push(ChunkLine {
+                index: *index,
+                line,
+                column: (a - start) as u64 + 1,
+                start: a,
+                end: b,
+            });
+            *index += 1;
+        }
+        Ok(())
+    }
+}
+
+/// Parses every line of a chunk with `parse`, in parallel, and appends the results
+/// to `out` in input order. Bytes that are not UTF-8 are replaced, not refused.
+pub(crate) fn parse_chunk<T: Send>(
+    text: &[u8],
+    lines: &[ChunkLine],
+    out: &mut Vec<T>,
+    parse: impl Fn(&ChunkLine, &str) -> T + Sync + Send,
+) {
+    use rayon::prelude::*;
+    out.par_extend(lines.par_iter().with_min_len(512).map(|l| {
+        let raw = &text[l.start..l.end];
+        let t = match std::str::from_utf8(raw) {
+            Ok(t) => std::borrow::Cow::Borrowed(t),
+            Err(_) => String::from_utf8_lossy(raw),
+        };
+        parse(l, &t)
+    }));
 }
 
 /// Parses a number cell: plain decimal, exponent (`1e-3`, `2.5E+07`), and `inf`,
