@@ -19,7 +19,7 @@ use super::dispatch::Walk;
 use super::node::{ChildTest, WideNode};
 use super::stack::{Stack, StackEntry};
 use super::tree::Bvh;
-use crate::proximity::triangle::closest4;
+use crate::proximity::triangle::{closest4, lower_bounds4};
 use glam::DVec3;
 
 /// The closest point of the tree's triangles to a query: the squared distance,
@@ -65,11 +65,12 @@ fn maxps(a: f32, b: f32) -> f32 {
 }
 
 /// A lower bound of the squared distance from the point to each child box.
-/// `p` is the point rounded to f32 and `pad` at least the rounding error of any
+/// `q.p` is the point rounded to f32 and `q.pad` at least the rounding error of any
 /// of its coordinates: each gap is shrunk by it, so it never exceeds the exact
 /// gap from the exact point, and [`SHRINK`] covers the arithmetic after it.
 #[inline(always)]
-fn lower_bounds(node: &WideNode, p: [f32; 3], pad: f32) -> [f32; 8] {
+fn lower_bounds(node: &WideNode, q: &Query) -> [f32; 8] {
+    let (p, pad) = (q.p, q.pad);
     let mut out = [0f32; 8];
     for (l, o) in out.iter_mut().enumerate() {
         let mut s = 0.0f32;
@@ -82,6 +83,24 @@ fn lower_bounds(node: &WideNode, p: [f32; 3], pad: f32) -> [f32; 8] {
         *o = s * SHRINK;
     }
     out
+}
+
+/// A query point as the f32 bounds see it: rounded, with the padding that
+/// covers the rounding.
+#[derive(Clone, Copy, Debug)]
+struct Query {
+    p: [f32; 3],
+    pad: f32,
+}
+
+impl Query {
+    #[inline(always)]
+    fn new(p: DVec3) -> Query {
+        Query {
+            p: [p.x as f32, p.y as f32, p.z as f32],
+            pad: p.abs().max_element() as f32 * (1.0 / (1 << 22) as f32) + f32::MIN_POSITIVE,
+        }
+    }
 }
 
 /// `x` rounded up to f32 (+∞ stays +∞).
@@ -124,10 +143,21 @@ impl Best {
     /// Measures the lanes of block `b` below `lanes` and keeps any that is nearer,
     /// or as near on a lower triangle id.
     #[inline(always)]
-    fn block(&mut self, bvh: &Bvh, p: DVec3, b: u32, lanes: u32) {
+    fn block(&mut self, bvh: &Bvh, p: DVec3, b: u32, lanes: u32, q: &Query) {
         let block = &bvh.blocks[b as usize];
+        let near = lower_bounds4(q.p, &block.v);
+        let mut live = 0u32;
+        for (lane, d) in near.iter().enumerate().take(lanes as usize) {
+            live |= ((*d <= self.bound) as u32) << lane;
+        }
+        if live == 0 {
+            return;
+        }
         let c = closest4(p, &block.v);
         for lane in 0..lanes as usize {
+            if live >> lane & 1 == 0 {
+                continue;
+            }
             let (d2, id) = (c.d2[lane], block.id[lane]);
             if d2 < self.d2 || (d2 == self.d2 && id < self.triangle) {
                 *self = Best {
@@ -173,7 +203,7 @@ impl Walk for Nearest<'_> {
         for (&(p, max_distance), out) in self.points.iter().zip(self.out.iter_mut()) {
             let mut best = Best::new(max_distance * max_distance);
             if warm.0 != u32::MAX {
-                best.block(bvh, p, warm.0, warm.1);
+                best.block(bvh, p, warm.0, warm.1, &Query::new(p));
             }
             bvh.walk_point(p, &mut best, &mut stack);
             if best.found {
@@ -213,8 +243,7 @@ impl Bvh {
     /// Walks the tree from the root for `p`, improving `best`.
     #[inline(always)]
     fn walk_point(&self, p: DVec3, best: &mut Best, stack: &mut Stack<Entry>) {
-        let p32 = [p.x as f32, p.y as f32, p.z as f32];
-        let pad = p.abs().max_element() as f32 * (1.0 / (1 << 22) as f32) + f32::MIN_POSITIVE;
+        let q = Query::new(p);
         stack.clear();
         stack.make_room();
         stack.push(Entry {
@@ -230,14 +259,14 @@ impl Bvh {
                 let mut left = e.count;
                 let mut b = e.child;
                 while left > 0 {
-                    best.block(self, p, b, left.min(4));
+                    best.block(self, p, b, left.min(4), &q);
                     left = left.saturating_sub(4);
                     b += 1;
                 }
                 continue;
             }
             let node = &self.nodes[e.child as usize];
-            let d2 = lower_bounds(node, p32, pad);
+            let d2 = lower_bounds(node, &q);
             // Children within the bound, farthest pushed first so the nearest pops first.
             let mut order = [(0f32, 0usize); 8];
             let mut n = 0;

@@ -78,9 +78,9 @@ pub fn closest4(p: DVec3, v: &[[[f32; 4]; 3]; 3]) -> Closest4 {
     let mut tac = [0.0; 4];
     let mut tbc = [0.0; 4];
     for l in 0..4 {
-        let den = d00[l] * d11[l] - d01[l] * d01[l];
-        s[l] = (d11[l] * d20[l] - d01[l] * d21[l]) / den;
-        t[l] = (d00[l] * d21[l] - d01[l] * d20[l]) / den;
+        let inv = 1.0 / (d00[l] * d11[l] - d01[l] * d01[l]);
+        s[l] = (d11[l] * d20[l] - d01[l] * d21[l]) * inv;
+        t[l] = (d00[l] * d21[l] - d01[l] * d20[l]) * inv;
         inside[l] = s[l] >= 0.0 && t[l] >= 0.0 && s[l] + t[l] <= 1.0;
         tab[l] = unit(d20[l] / d00[l]);
         tac[l] = unit(d21[l] / d11[l]);
@@ -109,6 +109,55 @@ pub fn closest4(p: DVec3, v: &[[[f32; 4]; 3]; 3]) -> Closest4 {
         out.d2[l] = d2;
         out.u[l] = u;
         out.v[l] = w;
+    }
+    out
+}
+
+/// Lower bounds, in f32, of the squared distances from `p` (rounded to f32) to
+/// the four triangles `v[vertex][axis][lane]`, cheap enough to skip most exact
+/// tests. When the point's projection is clearly outside a triangle (by a
+/// tolerance that covers f32 rounding, scaled by the triangle's conditioning),
+/// the closest point is on an edge, and the nearest edge's distance shrunk by a
+/// margin of 64 f32 roundings of the magnitudes involved bounds it from below;
+/// otherwise (the projection may be inside, or the triangle is a sliver whose
+/// plane f32 cannot resolve) the bound is 0 and the exact test decides.
+#[inline(always)]
+pub fn lower_bounds4(p: [f32; 3], v: &[[[f32; 4]; 3]; 3]) -> [f32; 4] {
+    const EPS: f32 = f32::EPSILON * 0.5;
+    let mut out = [0f32; 4];
+    for (l, o) in out.iter_mut().enumerate() {
+        let a = [v[0][0][l], v[0][1][l], v[0][2][l]];
+        let b = [v[1][0][l], v[1][1][l], v[1][2][l]];
+        let c = [v[2][0][l], v[2][1][l], v[2][2][l]];
+        let sub = |x: [f32; 3], y: [f32; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+        let dot = |x: [f32; 3], y: [f32; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+        let (ab, ac, bc, ap, bp) = (sub(b, a), sub(c, a), sub(c, b), sub(p, a), sub(p, b));
+        let (d00, d01, d11) = (dot(ab, ab), dot(ab, ac), dot(ac, ac));
+        let (d20, d21, dbc, dbp) = (dot(ap, ab), dot(ap, ac), dot(bc, bc), dot(bp, bc));
+        let den = d00 * d11 - d01 * d01;
+        let sn = d11 * d20 - d01 * d21;
+        let tn = d00 * d21 - d01 * d20;
+        let ap2 = dot(ap, ap);
+        let shortest = d00.min(d11).min(dbc);
+        // |ap| / shortest edge, squared, bounded so the tolerance stays finite.
+        let reach = (ap2 / shortest).min(1e30);
+        let tol = 64.0 * EPS * d00 * d11 * (reach.sqrt() + 1.0);
+        let sound = den > 1e-4 * d00 * d11;
+        let outside = sn < -tol || tn < -tol || sn + tn > den + tol;
+        let edge = |o: [f32; 3], e: [f32; 3], num: f32, len2: f32| {
+            let t = num / len2;
+            let t = if t > 0.0 { t } else { 0.0 };
+            let t = if t < 1.0 { t } else { 1.0 };
+            let r = [o[0] - t * e[0], o[1] - t * e[1], o[2] - t * e[2]];
+            dot(r, r)
+        };
+        let near = edge(ap, ab, d20, d00)
+            .min(edge(ap, ac, d21, d11))
+            .min(edge(bp, bc, dbp, dbc));
+        let big = |x: [f32; 3]| x[0].abs().max(x[1].abs()).max(x[2].abs());
+        let margin = 64.0 * EPS * (big(p) + big(a).max(big(b)).max(big(c)));
+        let d = near.sqrt() - margin;
+        *o = if sound && outside && d > 0.0 { d * d * (1.0 - 8.0 * EPS) } else { 0.0 };
     }
     out
 }
