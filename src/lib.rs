@@ -45,11 +45,8 @@ pub mod generate;
 pub mod grid;
 pub mod intersect;
 pub mod output;
-<<<<<<< HEAD
-pub mod proximity;
-=======
 pub mod points;
->>>>>>> wt-points
+pub mod proximity;
 pub mod query;
 pub mod random;
 pub mod ray;
