@@ -1,5 +1,5 @@
-//! The streaming pipeline: rays in, hit records out, in input order, with bounded
-//! memory.
+//! The streaming pipeline: rays (or points) in, records out, in input order, with
+//! bounded memory.
 //!
 //! [`run`] takes a chunk of rays from a [`RaySource`], traces it in parallel, turns
 //! the answers into records and formats them in parallel, and hands the bytes to a
@@ -13,10 +13,17 @@
 //! Bad rays (an [`InputRay`] whose `ray` is an error) stop the run after everything
 //! before them is written ([`OnError::Fail`]), are dropped with a warning
 //! ([`OnError::Skip`]) or become error records ([`OnError::Record`]).
+//!
+//! [`run_points`] is the same pipeline for query points (`nearest`): one
+//! [`Job`] says what the items of a run are, how a chunk is answered and what
+//! records an answer becomes; everything else (chunks, order, errors, the
+//! writer) is shared.
 
-use crate::output::{Destination, Format, OutputFormat, Record, Schema};
-use crate::query::{Query, Traced, Tracer};
+use crate::output::{Destination, Format, Origin, OutputFormat, PointValues, Record, Schema};
+use crate::points::InputPoint;
+use crate::query::{PointAnswer, PointQuery, Points, Query, Traced, Tracer};
 use crate::rays::{InputRay, RaySource};
+use crate::source::Source;
 use crate::{Error, surface};
 use rayon::prelude::*;
 use std::sync::mpsc::{SyncSender, sync_channel};
@@ -111,20 +118,87 @@ pub fn run(
     out: &mut Destination,
     report: &dyn Report,
 ) -> Result<(Counts, Timings), Error> {
+    let job = RayJob { tracer, options };
+    run_job(&job, source, schema, options, out, report)
+}
+
+/// Streams every point of `source` through `points` into `out`: the answers to
+/// `query` (docs/points.md), one record per point, formatted by `options.format`
+/// with the fields of `schema` (`options.query` plays no part). With
+/// `Misses::Drop`, a point with no closest point within its largest distance gets
+/// no record.
+pub fn run_points(
+    points: &Points,
+    query: &PointQuery,
+    source: &mut dyn Source<InputPoint>,
+    schema: &mut Schema,
+    options: &StreamOptions,
+    out: &mut Destination,
+    report: &dyn Report,
+) -> Result<(Counts, Timings), Error> {
+    let job = PointJob {
+        points,
+        query,
+        options,
+    };
+    run_job(&job, source, schema, options, out, report)
+}
+
+/// One kind of run: its items, how a chunk of them is answered, and the records
+/// an answer becomes.
+trait Job: Sync {
+    type Item: Sync;
+    type Answer: Send + Sync;
+
+    /// The scene the records describe.
+    fn scene(&self) -> &crate::scene::Scene;
+
+    /// The line and message of a bad item.
+    fn bad(item: &Self::Item) -> Option<(u64, &str)>;
+
+    /// The item's line in records.
+    fn origin(item: &Self::Item) -> Origin<'_>;
+
+    /// Every item's answer (`None` for a bad item), in order.
+    fn answer(&self, items: &[Self::Item]) -> Vec<Option<Self::Answer>>;
+
+    /// How many records a good item's answer becomes.
+    fn records(&self, answer: &Self::Answer) -> u64;
+
+    /// Emits the records of a good item's answer; counts its hits.
+    fn emit(
+        &self,
+        item: &Self::Item,
+        answer: &Self::Answer,
+        schema: &Schema,
+        counts: &mut Counts,
+        emit: &mut dyn FnMut(&Record),
+    );
+}
+
+/// The pipeline behind [`run`] and [`run_points`].
+fn run_job<J: Job>(
+    job: &J,
+    source: &mut dyn Source<J::Item>,
+    schema: &mut Schema,
+    options: &StreamOptions,
+    out: &mut Destination,
+    report: &dyn Report,
+) -> Result<(Counts, Timings), Error> {
     let mut times = Timings::default();
-    let mut chunk: Vec<InputRay> = Vec::with_capacity(CHUNK);
+    let mut chunk: Vec<J::Item> = Vec::with_capacity(CHUNK);
     let t = Instant::now();
     let more = source.next_chunk(CHUNK, &mut chunk)?;
     times.read += t.elapsed().as_secs_f64();
     schema.has_id = source
         .carries_ids()
-        .unwrap_or_else(|| chunk.iter().any(|r| r.id.is_some()));
-    schema.has_pixel = chunk.iter().any(|r| r.pixel.is_some());
+        .unwrap_or_else(|| chunk.iter().any(|r| J::origin(r).id.is_some()));
+    schema.has_pixel = chunk.iter().any(|r| J::origin(r).pixel.is_some());
     schema.error_column = options.on_error == OnError::Record;
     let schema: &Schema = schema;
-    let format = options.format.make(schema, tracer.scene);
+    let format = options.format.make(schema, job.scene());
     let run = Run {
-        tracer,
+        job,
         schema,
         options,
         format: format.as_ref(),
@@ -199,20 +273,20 @@ struct State {
 }
 
 /// What stays the same for the whole run.
-struct Run<'a> {
-    tracer: &'a Tracer<'a>,
+struct Run<'a, J: Job> {
+    job: &'a J,
     schema: &'a Schema,
     options: &'a StreamOptions,
     format: &'a dyn Format,
     name: String,
 }
 
-impl Run<'_> {
+impl<J: Job> Run<'_, J> {
     /// Traces, formats and sends every chunk, starting with `chunk`.
     fn chunks(
         &self,
-        source: &mut dyn RaySource,
-        mut chunk: Vec<InputRay>,
+        source: &mut dyn Source<J::Item>,
+        mut chunk: Vec<J::Item>,
         mut more: bool,
         state: &mut State,
         to_writer: &SyncSender<Written>,
@@ -220,7 +294,7 @@ impl Run<'_> {
     ) -> Result<(), Error> {
         while more && !chunk.is_empty() {
             let stop = match self.options.on_error {
-                OnError::Fail => chunk.iter().position(|r| r.ray.is_err()),
+                OnError::Fail => chunk.iter().position(|r| J::bad(r).is_some()),
                 _ => None,
             };
             let todo = &chunk[..stop.unwrap_or(chunk.len())];
@@ -232,12 +306,11 @@ impl Run<'_> {
                 return Ok(());
             }
             report.progress(&state.counts);
-            if let Some(i) = stop {
-                let bad = &chunk[i];
+            if let Some((line, message)) = stop.and_then(|i| J::bad(&chunk[i])) {
                 return Err(Error::Ray {
                     source_name: self.name.clone(),
-                    line: bad.line,
-                    message: bad.ray.as_ref().unwrap_err().clone(),
+                    line,
+                    message: message.to_string(),
                 });
             }
             chunk.clear();
@@ -249,20 +322,20 @@ impl Run<'_> {
     }
 
     /// The `--on-error skip` warnings of a chunk.
-    fn warnings(&self, todo: &[InputRay]) -> Vec<String> {
+    fn warnings(&self, todo: &[J::Item]) -> Vec<String> {
         if self.options.on_error != OnError::Skip {
             return Vec::new();
         }
         todo.iter()
-            .filter_map(|r| r.ray.as_ref().err().map(|m| (r.line, m)))
+            .filter_map(J::bad)
             .map(|(line, m)| format!("{}:{line}: skipped: {m}", self.name))
             .collect()
     }
 
     /// Traces a chunk, then formats it in pieces with every record's index in the
     /// whole output; returns the pieces' bytes in order.
-    fn chunk(&self, todo: &[InputRay], state: &mut State) -> Vec<Vec<u8>> {
-        let answers = self.trace(todo);
+    fn chunk(&self, todo: &[J::Item], state: &mut State) -> Vec<Vec<u8>> {
+        let answers = self.job.answer(todo);
         let mut starts = Vec::with_capacity(todo.len().div_ceil(PIECE));
         for piece in answers.chunks(PIECE) {
             starts.push(state.records);
@@ -285,11 +358,72 @@ impl Run<'_> {
             .collect()
     }
 
-    /// Every ray's answer (`None` for a bad ray). Closest and any are traced for
-    /// the whole chunk at once (a large batch of incoherent rays is sorted first,
-    /// and groups of rays walk the tree together; the answers are those of one ray
-    /// at a time); all and count ray by ray, in parallel.
-    fn trace(&self, todo: &[InputRay]) -> Vec<Option<Traced>> {
+    /// How many records an answer becomes.
+    fn records_of(&self, answer: &Option<J::Answer>) -> u64 {
+        match answer {
+            None => (self.options.on_error == OnError::Record) as u64,
+            Some(a) => self.job.records(a),
+        }
+    }
+
+    /// Formats a run of consecutive items whose first record has index `index`.
+    fn format_piece(
+        &self,
+        items: &[J::Item],
+        answers: &[Option<J::Answer>],
+        mut index: u64,
+    ) -> (Vec<u8>, Counts) {
+        let mut bytes = Vec::with_capacity(items.len() * 160);
+        let mut counts = Counts::default();
+        for (item, answer) in items.iter().zip(answers) {
+            counts.rays += 1;
+            let mut emit = |rec: &Record| {
+                self.format.record(rec, index, &mut bytes);
+                index += 1;
+            };
+            let Some(answer) = answer else {
+                counts.errors += 1;
+                if let (Some((_, message)), OnError::Record) = (J::bad(item), self.options.on_error)
+                {
+                    let input = J::origin(item);
+                    emit(&Record::Error { input, message });
+                }
+                continue;
+            };
+            self.job
+                .emit(item, answer, self.schema, &mut counts, &mut emit);
+        }
+        (bytes, counts)
+    }
+}
+
+/// Rays: `cast` and `pick`.
+struct RayJob<'a> {
+    tracer: &'a Tracer<'a>,
+    options: &'a StreamOptions,
+}
+
+impl Job for RayJob<'_> {
+    type Item = InputRay;
+    type Answer = Traced;
+
+    fn scene(&self) -> &crate::scene::Scene {
+        self.tracer.scene
+    }
+
+    fn bad(item: &InputRay) -> Option<(u64, &str)> {
+        item.ray.as_ref().err().map(|m| (item.line, m.as_str()))
+    }
+
+    fn origin(item: &InputRay) -> Origin<'_> {
+        item.into()
+    }
+
+    /// Closest and any are traced for the whole chunk at once (a large batch of
+    /// incoherent rays is sorted first, and groups of rays walk the tree
+    /// together; the answers are those of one ray at a time); all and count ray
+    /// by ray, in parallel.
+    fn answer(&self, todo: &[InputRay]) -> Vec<Option<Traced>> {
         let query = self.options.query;
         if !matches!(query, Query::Closest | Query::Any) {
             return todo
@@ -314,76 +448,131 @@ impl Run<'_> {
             .collect()
     }
 
-    /// How many records an answer becomes.
-    fn records_of(&self, answer: &Option<Traced>) -> u64 {
+    fn records(&self, answer: &Traced) -> u64 {
         let keep_misses = (self.options.misses == Misses::Keep) as u64;
         match answer {
-            None => (self.options.on_error == OnError::Record) as u64,
-            Some(Traced::One(Some(_)) | Traced::Count(_)) => 1,
-            Some(Traced::All(hits)) if !hits.is_empty() => hits.len() as u64,
-            Some(Traced::One(None) | Traced::All(_)) => keep_misses,
+            Traced::One(Some(_)) | Traced::Count(_) => 1,
+            Traced::All(hits) if !hits.is_empty() => hits.len() as u64,
+            Traced::One(None) | Traced::All(_) => keep_misses,
         }
     }
 
-    /// Formats a run of consecutive rays whose first record has index `index`.
-    fn format_piece(
+    fn emit(
         &self,
-        rays: &[InputRay],
-        answers: &[Option<Traced>],
-        mut index: u64,
-    ) -> (Vec<u8>, Counts) {
-        let mut bytes = Vec::with_capacity(rays.len() * 160);
-        let mut counts = Counts::default();
-        let mut emit = |rec: &Record, bytes: &mut Vec<u8>| {
-            self.format.record(rec, index, bytes);
-            index += 1;
+        item: &InputRay,
+        answer: &Traced,
+        schema: &Schema,
+        counts: &mut Counts,
+        emit: &mut dyn FnMut(&Record),
+    ) {
+        let Ok(ray) = &item.ray else { return };
+        let input = item.into();
+        let surface_of = |h: &crate::bvh::Hit| {
+            surface::evaluate(self.tracer.scene, h, ray.direction, &schema.attributes)
         };
-        for (input, answer) in rays.iter().zip(answers) {
-            counts.rays += 1;
-            let (Ok(ray), Some(answer)) = (&input.ray, answer) else {
-                counts.errors += 1;
-                if let (Err(message), OnError::Record) = (&input.ray, self.options.on_error) {
-                    emit(&Record::Error { input, message }, &mut bytes);
-                }
-                continue;
-            };
-            let surface_of = |h: &crate::bvh::Hit| {
-                surface::evaluate(self.tracer.scene, h, ray.direction, &self.schema.attributes)
-            };
-            match answer {
-                Traced::One(Some(h)) => {
-                    counts.hits += 1;
+        match answer {
+            Traced::One(Some(h)) => {
+                counts.hits += 1;
+                let surface = surface_of(h);
+                emit(&Record::Hit {
+                    input,
+                    hit_index: None,
+                    surface: &surface,
+                });
+            }
+            Traced::All(hits) if !hits.is_empty() => {
+                counts.hits += hits.len() as u64;
+                for (k, h) in hits.iter().enumerate() {
                     let surface = surface_of(h);
-                    let rec = Record::Hit {
+                    emit(&Record::Hit {
                         input,
-                        hit_index: None,
+                        hit_index: Some(k as u32),
                         surface: &surface,
-                    };
-                    emit(&rec, &mut bytes);
+                    });
                 }
-                Traced::All(hits) if !hits.is_empty() => {
-                    counts.hits += hits.len() as u64;
-                    for (k, h) in hits.iter().enumerate() {
-                        let surface = surface_of(h);
-                        let rec = Record::Hit {
-                            input,
-                            hit_index: Some(k as u32),
-                            surface: &surface,
-                        };
-                        emit(&rec, &mut bytes);
-                    }
-                }
-                &Traced::Count(count) => {
-                    counts.hits += (count > 0) as u64;
-                    emit(&Record::Count { input, count }, &mut bytes);
-                }
-                Traced::One(None) | Traced::All(_) => {
-                    if self.options.misses == Misses::Keep {
-                        emit(&Record::Miss { input }, &mut bytes);
-                    }
+            }
+            &Traced::Count(count) => {
+                counts.hits += (count > 0) as u64;
+                emit(&Record::Count { input, count });
+            }
+            Traced::One(None) | Traced::All(_) => {
+                if self.options.misses == Misses::Keep {
+                    emit(&Record::Miss { input });
                 }
             }
         }
-        (bytes, counts)
+    }
+}
+
+/// Points: `nearest`.
+struct PointJob<'a> {
+    points: &'a Points<'a>,
+    query: &'a PointQuery,
+    options: &'a StreamOptions,
+}
+
+impl Job for PointJob<'_> {
+    type Item = InputPoint;
+    type Answer = PointAnswer;
+
+    fn scene(&self) -> &crate::scene::Scene {
+        self.points.tracer.scene
+    }
+
+    fn bad(item: &InputPoint) -> Option<(u64, &str)> {
+        item.point.as_ref().err().map(|m| (item.line, m.as_str()))
+    }
+
+    fn origin(item: &InputPoint) -> Origin<'_> {
+        item.into()
+    }
+
+    fn answer(&self, todo: &[InputPoint]) -> Vec<Option<PointAnswer>> {
+        let good: Vec<(glam::DVec3, f64)> = todo
+            .iter()
+            .filter_map(|i| i.point.as_ref().ok().map(|p| (p.position, p.max_distance)))
+            .collect();
+        let mut answers = vec![PointAnswer::default(); good.len()];
+        self.points.answer_many(&good, self.query, &mut answers);
+        let mut answers = answers.into_iter();
+        todo.iter()
+            .map(|i| i.point.is_ok().then(|| answers.next().unwrap_or_default()))
+            .collect()
+    }
+
+    fn records(&self, answer: &PointAnswer) -> u64 {
+        let dropped =
+            self.options.misses == Misses::Drop && self.query.nearest && answer.nearest.is_none();
+        (!dropped) as u64
+    }
+
+    fn emit(
+        &self,
+        item: &InputPoint,
+        answer: &PointAnswer,
+        schema: &Schema,
+        counts: &mut Counts,
+        emit: &mut dyn FnMut(&Record),
+    ) {
+        let Ok(point) = &item.point else { return };
+        if self.records(answer) == 0 {
+            return;
+        }
+        counts.hits += answer.nearest.is_some() as u64;
+        let scene = self.points.tracer.scene;
+        let surface = answer
+            .nearest
+            .map(|h| surface::evaluate_nearest(scene, &h, point.position, &schema.attributes));
+        let values = PointValues {
+            distance: answer.nearest.map(|h| h.distance()),
+            signed_distance: answer.signed_distance(),
+            inside: answer.inside,
+            winding_number: answer.winding,
+        };
+        emit(&Record::Point {
+            input: item.into(),
+            surface: surface.as_ref(),
+            values: &values,
+        });
     }
 }

@@ -121,6 +121,44 @@ pub fn evaluate(scene: &Scene, hit: &Hit, direction: Vec3, attrs: &AttributeSet)
     let [a, b, c] = scene.triangles()[tri as usize];
     let w = 1.0 - hit.u - hit.v;
     let position = a * w + b * hit.u + c * hit.v;
+    let front = front_facing(scene, tri, direction);
+    describe(scene, hit, position, front, attrs)
+}
+
+/// Evaluates the closest point of a triangle to the query `point` into a
+/// [`SurfaceHit`]: `t` is the distance, the position is computed in f64 from the
+/// barycentrics, and `front_facing` says whether the query lies on the front side
+/// of the triangle's plane (the side `geometric_normal` points to; a query in
+/// the plane counts as in front).
+pub fn evaluate_nearest(
+    scene: &Scene,
+    hit: &crate::bvh::PointHit,
+    point: DVec3,
+    attrs: &AttributeSet,
+) -> SurfaceHit {
+    let tri = hit.triangle;
+    let [a, b, c] = scene.triangles()[tri as usize].map(|p| p.as_dvec3());
+    let position = a * (1.0 - hit.u - hit.v) + b * hit.u + c * hit.v;
+    let ccw_side = (point - a).dot((b - a).cross(c - a)) >= 0.0;
+    let front = ccw_side != scene.part_of(tri).mirrored;
+    let as_hit = Hit {
+        t: hit.distance() as f32,
+        u: hit.u as f32,
+        v: hit.v as f32,
+        triangle: tri,
+    };
+    describe(scene, &as_hit, position.as_vec3(), front, attrs)
+}
+
+/// Everything about a hit at `position` on its triangle.
+fn describe(
+    scene: &Scene,
+    hit: &Hit,
+    position: Vec3,
+    front_facing: bool,
+    attrs: &AttributeSet,
+) -> SurfaceHit {
+    let tri = hit.triangle;
     let src = scene.sources()[tri as usize];
     let part = &scene.parts()[src.part as usize];
     let ng = geometric_normal(scene, tri);
@@ -145,7 +183,7 @@ pub fn evaluate(scene: &Scene, hit: &Hit, direction: Vec3, attrs: &AttributeSet)
         node: part.node,
         instance: part.instance,
         material: part.material,
-        front_facing: front_facing(scene, tri, direction),
+        front_facing,
         geometric_normal: ng,
         attributes,
     }

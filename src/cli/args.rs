@@ -6,7 +6,7 @@
 //! them, so the library never sees clap.
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use raypick::{bvh, intersect, output, query, rays, stream};
+use raypick::{bvh, intersect, output, points, query, rays, stream};
 use std::path::PathBuf;
 
 /// A clap enum that mirrors a library enum variant for variant, and converts.
@@ -127,6 +127,54 @@ choice!(
     Pass => output::png::Pass { Depth, Normal, Uv, Triangle, Mesh, Instance, Facing }
 );
 
+choice!(
+    /// How inside and outside are decided.
+    Sign => query::Sign {
+        /// The generalized winding number (robust to holes and flipped parts).
+        Winding,
+        /// Ray parity over --samples rays, majority vote.
+        Rays,
+        /// Unsigned: no signed_distance, no inside.
+        None,
+    }
+);
+
+choice!(
+    /// How the winding number is evaluated.
+    WindingAccuracy => query::WindingAccuracy {
+        /// Hierarchical (Barill et al. 2018), exact near the point.
+        Fast,
+        /// Every triangle summed: slow, for checking.
+        Exact,
+    }
+);
+
+choice!(
+    /// Point input format.
+    PointFormat => points::PointFormat { Csv, Jsonl, Json }
+);
+
+/// What `bench` measures: a ray query, or a point query.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BenchQuery {
+    /// Rays: the nearest hit.
+    Closest,
+    /// Rays: some hit.
+    Any,
+    /// Rays: every hit.
+    All,
+    /// Rays: surface crossings.
+    Count,
+    /// Points: the closest point.
+    Nearest,
+    /// Points: the signed distance (closest point and sign).
+    SignedDistance,
+    /// Points: the winding number.
+    Winding,
+    /// Points: inside or outside (by --sign).
+    Inside,
+}
+
 /// What `MESH` means, in every command's help.
 const MESH_HELP: &str = "Mesh files: OBJ, glTF (.gltf or .glb), PLY or STL, detected from their \
 content. Several files make one scene: triangle, mesh, node, instance and material numbers continue \
@@ -138,6 +186,34 @@ id, pixel, file, hit, hit_index (--query all), t, position, u, v, triangle, face
 mesh_name, primitive, node, node_name, instance, material, front_facing, geometric_normal, \
 and the interpolated attributes (normal, texcoord_0, color_0, tangent, custom names). \
 --query count: ray, id, pixel, count. Default: all of them.";
+
+/// The fields of a point record, for `nearest --fields`.
+const POINT_FIELDS_HELP: &str = "Fields to print, comma-separated, in this order: index, id, \
+file, point, hit, distance, signed_distance, inside, winding_number, position, u, v, triangle, \
+face, mesh, mesh_name, primitive, node, node_name, instance, material, front_facing, \
+geometric_normal, and the interpolated attributes. Default: all of them (signed_distance and \
+inside unless --sign none, winding_number with --sign winding). Only what the fields need is \
+computed: --fields index,inside skips the closest point.";
+
+const NEAREST_EXAMPLES: &str = "\
+Points are read from --points FILE or stdin: CSV x,y,z[,max_distance][,id] (a header naming x,y,z \
+is optional; commas or whitespace between columns, so .xyz point clouds read as they are), JSON \
+Lines {\"point\":[x,y,z]} or a JSON array of those.
+
+Examples:
+  echo '0,0,2' | raypick nearest fixtures/obj/spot/spot.obj
+  raypick nearest part.obj --points pts.csv --fields index,distance,signed_distance -o d.csv
+  raypick nearest decal.obj --points probes.xyz --max-distance 0.01 --misses drop
+  raypick nearest scan.ply --points pts.csv --fields index,inside --sign rays --samples 5";
+
+const SDF_EXAMPLES: &str = "\
+Grid values sit at cell centres of the box, in C order with shape (nx, ny, nz): x slowest, \
+z fastest (docs/grids.md).
+
+Examples:
+  raypick sdf fixtures/obj/spot/spot.obj --grid 64 -o spot_sdf.npy
+  raypick sdf part.obj --grid 128,64,64 --bounds -1,-1,-1,1,1,1 -o sdf.npy --occupancy occ.npy
+  raypick sdf scan.ply --grid 256 --margin 0.05 -o sdf.raw   # raw float32 + sdf.raw.json";
 
 const CAST_EXAMPLES: &str = "\
 Rays are read from --rays FILE or stdin: CSV with a header naming ox,oy,oz,dx,dy,dz \
@@ -171,11 +247,14 @@ Examples:
 
 const BENCH_EXAMPLES: &str = "\
 The last line on stdout is one JSON object: triangles, rays, threads, query, build_s, \
-trace_s (median), mrays_per_s, hits.
+trace_s (median), mrays_per_s, hits; for the point queries (nearest, signed-distance, \
+winding, inside) points, query_s (median) and mpoints_per_s instead of rays, trace_s and \
+mrays_per_s.
 
 Examples:
   raypick bench fixtures/obj/spot/spot.obj --random 1000000
-  raypick bench model.glb --rays rays.csv --query any --build high --repeat 5";
+  raypick bench model.glb --rays rays.csv --query any --build high --repeat 5
+  raypick bench model.glb --random 200000 --query signed-distance";
 
 const INFO_EXAMPLES: &str = "\
 Examples:
@@ -241,7 +320,13 @@ pub enum Command {
     /// Print the rays a camera casts, as `cast` reads them.
     #[command(after_help = RAYS_EXAMPLES)]
     Rays(RaysArgs),
-    /// Build and trace timings, rays held in memory.
+    /// Closest points, distances, signed distances and inside/outside for points.
+    #[command(after_help = NEAREST_EXAMPLES)]
+    Nearest(NearestArgs),
+    /// Signed distance (and occupancy, closest triangle) on a regular grid.
+    #[command(after_help = SDF_EXAMPLES)]
+    Sdf(SdfArgs),
+    /// Build and trace timings, rays (or points) held in memory.
     #[command(after_help = BENCH_EXAMPLES)]
     Bench(BenchArgs),
     /// Print a shell completion script (bash, zsh, fish, powershell, elvish).
@@ -334,6 +419,91 @@ pub struct CastArgs {
     /// What a bad ray line does.
     #[arg(long, value_enum, default_value_t = OnError::Fail)]
     pub on_error: OnError,
+}
+
+/// How a point's inside and outside are decided.
+#[derive(Args, Debug, Clone)]
+pub struct SignArgs {
+    /// How inside and outside are decided (signed_distance is negative inside).
+    #[arg(long, value_enum, default_value_t = Sign::Winding)]
+    pub sign: Sign,
+    /// Rays per point for --sign rays (majority vote; odd counts avoid ties).
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub samples: u32,
+    /// How the winding number is evaluated.
+    #[arg(long, value_enum, default_value_t = WindingAccuracy::Fast)]
+    pub winding: WindingAccuracy,
+}
+
+#[derive(Args, Debug)]
+pub struct NearestArgs {
+    #[command(flatten)]
+    pub meshes: Meshes,
+    /// Point file (CSV, JSON Lines or JSON), or - for stdin (the default).
+    #[arg(long, value_name = "FILE|-")]
+    pub points: Option<PathBuf>,
+    /// Point input format (default: from the extension, else from the first byte).
+    #[arg(long, value_enum)]
+    pub input_format: Option<PointFormat>,
+    /// Look no farther than D from each point (a point's own max_distance wins);
+    /// beyond it a point has no closest point (hit false).
+    #[arg(long, value_name = "D")]
+    pub max_distance: Option<f64>,
+    #[command(flatten)]
+    pub sign: SignArgs,
+    /// Output format (default: from -o's extension, else jsonl).
+    #[arg(long, value_enum)]
+    pub format: Option<OutputFormat>,
+    /// Output file (.jsonl, .ndjson, .json or .csv), or - for stdout.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    #[arg(long, value_delimiter = ',', value_name = "LIST", help = POINT_FIELDS_HELP)]
+    pub fields: Option<Vec<String>>,
+    /// Attributes to interpolate at the closest point: a comma list, all, or none.
+    #[arg(long, default_value = "all", value_name = "LIST|all|none")]
+    pub attributes: String,
+    /// Keep or drop records of points with no closest point within their distance.
+    #[arg(long, value_enum, default_value_t = Misses::Keep)]
+    pub misses: Misses,
+    /// What a bad point line does.
+    #[arg(long, value_enum, default_value_t = OnError::Fail)]
+    pub on_error: OnError,
+    /// Print timings and counts as one JSON line on stderr at the end.
+    #[arg(long)]
+    pub stats: bool,
+    /// BVH build effort.
+    #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]
+    pub build: BuildQuality,
+}
+
+#[derive(Args, Debug)]
+pub struct SdfArgs {
+    #[command(flatten)]
+    pub meshes: Meshes,
+    /// Cells per axis: N (a cube of N³ samples) or NX,NY,NZ.
+    #[arg(long, value_name = "N[,N,N]")]
+    pub grid: String,
+    /// Grow the scene's bounds by F × their largest side on every side.
+    #[arg(long, value_name = "F", conflicts_with = "bounds")]
+    pub margin: Option<String>,
+    /// The grid's box instead of the scene's bounds.
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    pub bounds: Option<String>,
+    /// The signed distances: .npy (float32), .raw or .bin (little-endian float32 with a
+    /// .json sidecar), or - for .npy on stdout.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Also write occupancy (1 inside, 0 outside) as a bool array.
+    #[arg(long, value_name = "FILE")]
+    pub occupancy: Option<PathBuf>,
+    /// Also write the closest triangle of every sample as a uint32 array.
+    #[arg(long, value_name = "FILE")]
+    pub closest_triangle: Option<PathBuf>,
+    #[command(flatten)]
+    pub sign: SignArgs,
+    /// BVH build effort.
+    #[arg(long, value_enum, default_value_t = BuildQuality::Auto)]
+    pub build: BuildQuality,
 }
 
 /// Camera options (default: an auto-framed perspective view of the scene).
@@ -451,7 +621,11 @@ pub struct BenchArgs {
     /// Rays from a file (held in memory).
     #[arg(long, value_name = "FILE")]
     pub rays: Option<PathBuf>,
-    /// N random rays through the scene's bounds (seeded).
+    /// Points from a file (held in memory), for the point queries.
+    #[arg(long, value_name = "FILE", conflicts_with = "rays")]
+    pub points: Option<PathBuf>,
+    /// N random rays through the scene's bounds, or for a point query N points
+    /// uniform in 1.5 times the bounds (seeded).
     #[arg(long, value_name = "N")]
     pub random: Option<usize>,
     /// Seed for --random.
@@ -459,9 +633,11 @@ pub struct BenchArgs {
     pub seed: u64,
     #[command(flatten)]
     pub camera: CameraArgs,
-    /// The question asked of every ray.
-    #[arg(long, value_enum, default_value_t = Query::Closest)]
-    pub query: Query,
+    /// The question asked of every ray or point.
+    #[arg(long, value_enum, default_value_t = BenchQuery::Closest)]
+    pub query: BenchQuery,
+    #[command(flatten)]
+    pub sign: SignArgs,
     /// Trace this many times; the median is reported.
     #[arg(long, default_value_t = 3)]
     pub repeat: usize,

@@ -13,8 +13,10 @@ use raypick::intersect::KernelKind;
 use raypick::output::OutputFormat;
 use raypick::output::exr::ExrCompression;
 use raypick::output::exr::channels::{self, Channel, Layout};
+use raypick::output::npy::GridFormat;
 use raypick::output::png::Pass;
-use raypick::query::{Cull, Query};
+use raypick::points::{PointDefaults, PointFormat};
+use raypick::query::{Cull, PointQuery, Query, Sign, WindingAccuracy};
 use raypick::rays::camera::Spec;
 use raypick::rays::{RayDefaults, RayFormat};
 use raypick::stream::{Misses, OnError};
@@ -52,6 +54,8 @@ pub enum Command {
     Pick(Pick),
     Rays(Rays),
     Bench(Bench),
+    Nearest(Nearest),
+    Sdf(Sdf),
     Completions(clap_complete::Shell),
     Man,
 }
@@ -142,13 +146,77 @@ pub enum BenchRays {
     Camera(Box<Spec>),
 }
 
+/// What `bench` measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BenchQuery {
+    Rays(Query),
+    /// A point query; `signed` asks for the sign too (signed distance).
+    Points(PointQuery),
+}
+
+/// Where `bench` gets its points.
+#[derive(Debug)]
+pub enum BenchPoints {
+    File(PathBuf),
+    Random { count: usize, seed: u64 },
+}
+
 #[derive(Debug)]
 pub struct Bench {
     pub meshes: Vec<PathBuf>,
     pub rays: BenchRays,
-    pub query: Query,
+    /// For point queries (then `rays` is not used).
+    pub points: BenchPoints,
+    pub query: BenchQuery,
+    /// The query's name in the report.
+    pub query_name: &'static str,
     pub repeat: usize,
     pub tracing: Tracing,
+}
+
+/// `nearest`: what each point gets, and where its record goes.
+#[derive(Debug)]
+pub struct Nearest {
+    pub meshes: Vec<PathBuf>,
+    /// `None`: stdin.
+    pub points: Option<PathBuf>,
+    pub input_format: Option<PointFormat>,
+    pub defaults: PointDefaults,
+    pub sign: Sign,
+    pub samples: u32,
+    pub accuracy: WindingAccuracy,
+    pub format: OutputFormat,
+    /// `None`: stdout.
+    pub output: Option<PathBuf>,
+    pub fields: Option<Vec<String>>,
+    pub attributes: Attributes,
+    pub misses: Misses,
+    pub on_error: OnError,
+    pub stats: bool,
+    pub build: BuildQuality,
+}
+
+/// Where `sdf`'s grid lies.
+#[derive(Debug, Clone, Copy)]
+pub enum GridBox {
+    /// The scene's bounds grown by this margin.
+    Margin(f64),
+    Bounds(glam::DVec3, glam::DVec3),
+}
+
+/// `sdf`: the grid, its box and the arrays to write.
+#[derive(Debug)]
+pub struct Sdf {
+    pub meshes: Vec<PathBuf>,
+    pub dims: [usize; 3],
+    pub grid_box: GridBox,
+    pub output: PathBuf,
+    pub occupancy: Option<PathBuf>,
+    pub closest_triangle: Option<PathBuf>,
+    pub sign: Sign,
+    pub samples: u32,
+    pub accuracy: WindingAccuracy,
+    pub build: BuildQuality,
 }
 
 impl Config {
@@ -176,6 +244,8 @@ impl Config {
             }),
             RawCommand::Rays(a) => Command::Rays(rays(a)?),
             RawCommand::Bench(a) => Command::Bench(bench(a)?),
+            RawCommand::Nearest(a) => Command::Nearest(nearest(a)?),
+            RawCommand::Sdf(a) => Command::Sdf(sdf(a)?),
             RawCommand::Completions(a) => Command::Completions(a.shell),
             RawCommand::Man => Command::Man,
         };
@@ -205,11 +275,7 @@ fn records(q: &args::QueryArgs) -> Result<Records, Error> {
         (None, None) => OutputFormat::default(),
         (None, Some(path)) => output_format(path)?,
     };
-    let attributes = match q.attributes.trim() {
-        "all" => Attributes::All,
-        "none" | "" => Attributes::Named(Vec::new()),
-        list => Attributes::Named(list.split(',').map(|n| n.trim().to_string()).collect()),
-    };
+    let attributes = attributes(&q.attributes);
     Ok(Records {
         query: q.query.into(),
         format,
@@ -334,13 +400,82 @@ fn bench(a: args::BenchArgs) -> Result<Bench, Error> {
     if a.repeat == 0 {
         return Err(Error::usage("--repeat must be at least 1"));
     }
+    let sign = sign(&a.sign)?;
+    let (query, query_name) = match a.query {
+        args::BenchQuery::Closest => (BenchQuery::Rays(Query::Closest), "closest"),
+        args::BenchQuery::Any => (BenchQuery::Rays(Query::Any), "any"),
+        args::BenchQuery::All => (BenchQuery::Rays(Query::All), "all"),
+        args::BenchQuery::Count => (BenchQuery::Rays(Query::Count), "count"),
+        q => {
+            let mut pq = PointQuery {
+                nearest: false,
+                sign: sign.0,
+                samples: sign.1,
+                accuracy: sign.2,
+                ..PointQuery::default()
+            };
+            let name = match q {
+                args::BenchQuery::Nearest => {
+                    pq.nearest = true;
+                    "nearest"
+                }
+                args::BenchQuery::SignedDistance => {
+                    pq.nearest = true;
+                    pq.inside = true;
+                    "signed-distance"
+                }
+                args::BenchQuery::Winding => {
+                    pq.winding_number = true;
+                    "winding"
+                }
+                _ => {
+                    pq.inside = true;
+                    "inside"
+                }
+            };
+            if pq.inside && pq.sign == Sign::None {
+                return Err(Error::usage(format!(
+                    "--query {name} needs a sign: --sign winding or rays, not none"
+                )));
+            }
+            (BenchQuery::Points(pq), name)
+        }
+    };
     let camera = camera(&a.camera)?;
-    if (a.rays.is_some() || a.random.is_some()) && !camera.given().is_empty() {
+    if (a.rays.is_some() || a.random.is_some() || a.points.is_some()) && !camera.given().is_empty()
+    {
         return Err(Error::usage(format!(
-            "{}: camera options make bench's rays, so they do not go with --rays or --random",
+            "{}: camera options make bench's rays, so they do not go with --rays, --points or --random",
             camera.name(camera.given()[0])
         )));
     }
+    let is_points = matches!(query, BenchQuery::Points(_));
+    if is_points && a.rays.is_some() {
+        return Err(Error::usage(format!(
+            "--query {query_name} asks about points: give --points FILE or --random N, not --rays"
+        )));
+    }
+    if !is_points && a.points.is_some() {
+        return Err(Error::usage(format!(
+            "--points goes with a point query (--query nearest, signed-distance, winding or inside), not {query_name}"
+        )));
+    }
+    let points = match (&a.points, a.random) {
+        (Some(_), Some(_)) => {
+            return Err(Error::usage("--points and --random: give one of them"));
+        }
+        (Some(path), None) => BenchPoints::File(path.clone()),
+        (None, Some(count)) => BenchPoints::Random {
+            count,
+            seed: a.seed,
+        },
+        (None, None) if is_points => {
+            return Err(Error::usage(format!(
+                "--query {query_name} needs points: --points FILE or --random N"
+            )));
+        }
+        (None, None) => BenchPoints::Random { count: 0, seed: 0 },
+    };
     let rays = match (a.rays, a.random) {
         (Some(_), Some(_)) => {
             return Err(Error::usage("--rays and --random: give one of them"));
@@ -355,8 +490,106 @@ fn bench(a: args::BenchArgs) -> Result<Bench, Error> {
     Ok(Bench {
         meshes: a.meshes.meshes,
         rays,
-        query: a.query.into(),
+        points,
+        query,
+        query_name,
         repeat: a.repeat,
         tracing: tracing(&a.tracing),
+    })
+}
+
+/// Most rays per point for `--sign rays`.
+const MAX_SAMPLES: u32 = 1024;
+
+/// `--sign`, `--samples`, `--winding`, checked.
+fn sign(a: &args::SignArgs) -> Result<(Sign, u32, WindingAccuracy), Error> {
+    if !(1..=MAX_SAMPLES).contains(&a.samples) {
+        return Err(Error::usage(format!(
+            "--samples must be between 1 and {MAX_SAMPLES}, not {}",
+            a.samples
+        )));
+    }
+    Ok((a.sign.into(), a.samples, a.winding.into()))
+}
+
+fn attributes(text: &str) -> Attributes {
+    match text.trim() {
+        "all" => Attributes::All,
+        "none" | "" => Attributes::Named(Vec::new()),
+        list => Attributes::Named(list.split(',').map(|n| n.trim().to_string()).collect()),
+    }
+}
+
+fn nearest(a: args::NearestArgs) -> Result<Nearest, Error> {
+    let (sign, samples, accuracy) = sign(&a.sign)?;
+    let max_distance = a.max_distance.unwrap_or(f64::INFINITY);
+    if max_distance.is_nan() || max_distance < 0.0 {
+        return Err(Error::usage(format!(
+            "--max-distance must be 0 or more (inf for no limit), not {max_distance}"
+        )));
+    }
+    let output = a.output.filter(|p| p != Path::new("-"));
+    let format = match (a.format, output.as_deref()) {
+        (Some(f), _) => f.into(),
+        (None, None) => OutputFormat::default(),
+        (None, Some(path)) => output_format(path)?,
+    };
+    Ok(Nearest {
+        meshes: a.meshes.meshes,
+        points: a.points.filter(|p| p != Path::new("-")),
+        input_format: a.input_format.map(Into::into),
+        defaults: PointDefaults { max_distance },
+        sign,
+        samples,
+        accuracy,
+        format,
+        output,
+        fields: a.fields,
+        attributes: attributes(&a.attributes),
+        misses: a.misses.into(),
+        on_error: a.on_error.into(),
+        stats: a.stats,
+        build: a.build.into(),
+    })
+}
+
+fn sdf(a: args::SdfArgs) -> Result<Sdf, Error> {
+    let (sign, samples, accuracy) = sign(&a.sign)?;
+    let dims = raypick::grid::parse_dims(&a.grid).map_err(Error::usage)?;
+    let grid_box = match (&a.bounds, &a.margin) {
+        (Some(b), _) => {
+            let (lo, hi) = raypick::grid::parse_bounds(b).map_err(Error::usage)?;
+            GridBox::Bounds(lo, hi)
+        }
+        (None, Some(m)) => GridBox::Margin(raypick::grid::parse_margin(m).map_err(Error::usage)?),
+        (None, None) => GridBox::Margin(0.1),
+    };
+    // Every output path is judged before any work starts.
+    for path in [
+        Some(&a.output),
+        a.occupancy.as_ref(),
+        a.closest_triangle.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        GridFormat::from_path(path)?;
+    }
+    if a.occupancy.is_some() && sign == Sign::None {
+        return Err(Error::usage(
+            "--occupancy needs a sign: --sign winding or rays, not none",
+        ));
+    }
+    Ok(Sdf {
+        meshes: a.meshes.meshes,
+        dims,
+        grid_box,
+        output: a.output,
+        occupancy: a.occupancy,
+        closest_triangle: a.closest_triangle,
+        sign,
+        samples,
+        accuracy,
+        build: a.build.into(),
     })
 }

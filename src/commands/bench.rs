@@ -6,11 +6,21 @@
 //! rays meet geometry). The trace is repeated `--repeat` times; the last stdout line
 //! is one JSON object with `triangles`, `rays`, `threads`, `query`, `build_s`,
 //! `trace_s` (median), `trace_min_s`, `trace_max_s`, `mrays_per_s`, `hits`.
+//!
+//! The point queries (`nearest`, `signed-distance`, `winding`, `inside`) take
+//! points from `--points FILE` or `--random N` (uniform in 1.5 times the scene's
+//! bounds, about their centre) and report `points`, `query_s` (median),
+//! `query_min_s`, `query_max_s`, `mpoints_per_s` and `hits` (points with a closest
+//! point, or inside). The winding-number moments are computed before the first
+//! repeat and reported as `moments_s`.
 
 use super::{engine, load_scene};
-use crate::cli::config::{Bench, BenchRays, Common};
+use crate::cli::config::{Bench, BenchPoints, BenchQuery, BenchRays, Common};
+use glam::DVec3;
 use rayon::prelude::*;
 use raypick::output::Destination;
+use raypick::points::{InputPoint, PointDefaults};
+use raypick::query::{PointAnswer, PointQuery, Sign};
 use raypick::query::{Query, Traced};
 use raypick::rays::camera::Camera;
 use raypick::rays::{InputRay, Ray, RayDefaults};
@@ -20,6 +30,13 @@ use std::path::Path;
 use std::time::Instant;
 
 pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
+    match c.query {
+        BenchQuery::Rays(query) => run_rays(c, query, common),
+        BenchQuery::Points(query) => run_points(c, &query, common),
+    }
+}
+
+fn run_rays(c: &Bench, query: Query, common: &Common) -> Result<(), Error> {
     let builder = engine(common, &c.tracing);
     let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
     let rays = bench_rays(&c.rays, &scene)?;
@@ -33,9 +50,9 @@ pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
     let mut out = vec![None; rays.len()];
     for _ in 0..c.repeat {
         let t = Instant::now();
-        hits = match c.query {
+        hits = match query {
             Query::Closest | Query::Any => {
-                if c.query == Query::Any {
+                if query == Query::Any {
                     tracer.any_batch(&rays, &mut out);
                 } else {
                     tracer.closest_batch(&rays, &mut out);
@@ -44,7 +61,7 @@ pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
             }
             Query::All | Query::Count => rays
                 .par_iter()
-                .filter(|r| match tracer.trace(c.query, r) {
+                .filter(|r| match tracer.trace(query, r) {
                     Traced::All(hits) => !hits.is_empty(),
                     Traced::Count(n) => n > 0,
                     Traced::One(hit) => hit.is_some(),
@@ -62,7 +79,7 @@ pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
         "triangles": engine.scene().triangles().len(),
         "rays": rays.len(),
         "threads": rayon::current_num_threads(),
-        "query": format!("{:?}", c.query).to_lowercase(),
+        "query": c.query_name,
         "kernel": format!("{:?}", c.tracing.kernel).to_lowercase(),
         "build": format!("{:?}", engine.quality()).to_lowercase(),
         "load_s": engine.times().load,
@@ -76,6 +93,93 @@ pub fn run(c: &Bench, common: &Common) -> Result<(), Error> {
     let mut out = Destination::stdout();
     out.write(format!("{report}\n").as_bytes())?;
     out.finish()
+}
+
+fn run_points(c: &Bench, query: &PointQuery, common: &Common) -> Result<(), Error> {
+    let builder = engine(common, &c.tracing);
+    let (scene, load_s) = load_scene(&builder, &c.meshes, common)?;
+    let points = bench_points(&c.points, &scene)?;
+    let engine = builder
+        .expected_rays(Some(points.len() as u64))
+        .loaded_in(load_s)
+        .build(scene);
+    let pts = engine.points();
+    let t = Instant::now();
+    if query.winding_number || (query.inside && query.sign == Sign::Winding) {
+        pts.moments();
+    }
+    let moments_s = t.elapsed().as_secs_f64();
+    let mut out = vec![PointAnswer::default(); points.len()];
+    let mut times = Vec::new();
+    for _ in 0..c.repeat {
+        let t = Instant::now();
+        pts.answer_many(&points, query, &mut out);
+        times.push(t.elapsed().as_secs_f64());
+        if !common.quiet {
+            note!("raypick bench: query {:.4} s", times[times.len() - 1]);
+        }
+    }
+    let hits = out
+        .iter()
+        .filter(|a| a.inside.unwrap_or(a.nearest.is_some()))
+        .count();
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    let report = serde_json::json!({
+        "triangles": engine.scene().triangles().len(),
+        "points": points.len(),
+        "threads": rayon::current_num_threads(),
+        "query": c.query_name,
+        "sign": format!("{:?}", query.sign).to_lowercase(),
+        "build": format!("{:?}", engine.quality()).to_lowercase(),
+        "load_s": engine.times().load,
+        "build_s": engine.times().build,
+        "moments_s": moments_s,
+        "query_s": median,
+        "query_min_s": times[0],
+        "query_max_s": times[times.len() - 1],
+        "mpoints_per_s": points.len() as f64 / median / 1e6,
+        "hits": hits,
+    });
+    let mut stdout = Destination::stdout();
+    stdout.write(format!("{report}\n").as_bytes())?;
+    stdout.finish()
+}
+
+/// The benchmark's points, with their largest distances.
+fn bench_points(points: &BenchPoints, scene: &Scene) -> Result<Vec<(DVec3, f64)>, Error> {
+    match points {
+        BenchPoints::File(path) => read_points(path),
+        BenchPoints::Random { count, seed } => Ok(scene
+            .bounds()
+            .map(|b| generate::random_points(&b, 1.5, *count, *seed))
+            .unwrap_or_default()
+            .into_iter()
+            .map(|p| (p, f64::INFINITY))
+            .collect()),
+    }
+}
+
+/// Every point of a file, in memory; a bad point is an error.
+fn read_points(path: &Path) -> Result<Vec<(DVec3, f64)>, Error> {
+    let mut src = raypick::points::open(Some(path), None, PointDefaults::default())?;
+    let mut all = Vec::new();
+    let mut chunk: Vec<InputPoint> = Vec::new();
+    loop {
+        chunk.clear();
+        if !src.next_chunk(1 << 16, &mut chunk)? {
+            break;
+        }
+        for p in &chunk {
+            let point = p.point.clone().map_err(|m| Error::Ray {
+                source_name: src.name().to_string(),
+                line: p.line,
+                message: m,
+            })?;
+            all.push((point.position, point.max_distance));
+        }
+    }
+    Ok(all)
 }
 
 fn bench_rays(rays: &BenchRays, scene: &Scene) -> Result<Vec<Ray>, Error> {

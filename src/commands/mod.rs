@@ -5,9 +5,11 @@ mod bench;
 mod cast;
 mod help;
 mod info;
+mod nearest;
 mod pick;
 mod rays;
 mod render;
+mod sdf;
 
 use crate::cli::config::{Command, Common, Config, Tracing};
 use raypick::Error;
@@ -31,6 +33,8 @@ pub fn run(config: Config) -> Result<(), Error> {
         Command::Pick(c) => pick::run(c, common),
         Command::Rays(c) => rays::run(c, common),
         Command::Bench(c) => bench::run(c, common),
+        Command::Nearest(c) => nearest::run(c, common),
+        Command::Sdf(c) => sdf::run(c, common),
         Command::Completions(shell) => help::completions(*shell),
         Command::Man => help::man(),
     }

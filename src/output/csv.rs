@@ -6,7 +6,7 @@
 //! or attribute is empty. `--on-error record` adds a last `error` column, empty on
 //! good rows. Text cells are quoted when they need to be (RFC 4180).
 
-use super::{Field, Format, Record, Schema, push_f32, push_int};
+use super::{Field, Format, PointValues, Record, Schema, push_f32, push_int};
 use crate::scene::{NONE, Scene};
 use crate::surface::SurfaceHit;
 
@@ -21,12 +21,7 @@ impl<'a> Csv<'a> {
     }
 
     fn width(&self, f: Field) -> usize {
-        match f {
-            Field::Position | Field::GeometricNormal => 3,
-            Field::Pixel => 2,
-            Field::Attribute(i) => self.schema.attributes.entries[i].1,
-            _ => 1,
-        }
+        f.width(&self.schema.attributes)
     }
 
     fn shown(&self, f: Field) -> bool {
@@ -144,9 +139,9 @@ impl Format for Csv<'_> {
             }
             first = false;
             match f {
-                Field::Ray => push_int(out, input.index),
+                Field::Ray | Field::Index => push_int(out, input.index),
                 Field::Id => {
-                    if let Some(id) = &input.id {
+                    if let Some(id) = input.id {
                         push_cell(out, &id.as_text());
                     }
                 }
@@ -158,10 +153,14 @@ impl Format for Csv<'_> {
                     }
                     None => out.push(b','),
                 },
-                Field::Hit => match record {
-                    Record::Hit { .. } => out.extend_from_slice(b"true"),
-                    Record::Miss { .. } => out.extend_from_slice(b"false"),
-                    _ => {}
+                Field::Point => match input.point {
+                    Some(p) => push_floats(out, &p.as_vec3().to_array()),
+                    None => out.extend_from_slice(b",,"),
+                },
+                Field::Hit => match record.hit() {
+                    Some(true) => out.extend_from_slice(b"true"),
+                    Some(false) => out.extend_from_slice(b"false"),
+                    None => {}
                 },
                 Field::Count => {
                     if let Record::Count { count, .. } = record {
@@ -176,9 +175,34 @@ impl Format for Csv<'_> {
                         push_int(out, *k)
                     }
                 }
-                f => match record {
-                    Record::Hit { surface, .. } => self.hit_cells(out, f, surface),
-                    _ => out.extend(std::iter::repeat_n(b',', self.width(f) - 1)),
+                Field::Distance | Field::SignedDistance | Field::WindingNumber => {
+                    if let Record::Point { values, .. } = record {
+                        let value = match f {
+                            Field::Distance => values.distance,
+                            Field::SignedDistance => values.signed_distance,
+                            _ => values.winding_number,
+                        };
+                        if let Some(x) = value {
+                            push_f32(out, x as f32, false);
+                        }
+                    }
+                }
+                Field::Inside => {
+                    if let Record::Point {
+                        values:
+                            PointValues {
+                                inside: Some(inside),
+                                ..
+                            },
+                        ..
+                    } = record
+                    {
+                        out.extend_from_slice(if *inside { b"true" } else { b"false" });
+                    }
+                }
+                f => match record.surface() {
+                    Some(surface) => self.hit_cells(out, f, surface),
+                    None => out.extend(std::iter::repeat_n(b',', self.width(f) - 1)),
                 },
             }
         }

@@ -10,6 +10,11 @@
 //! ```
 //!
 //! - `ray`: 0-based data-line index; `id`: the input id, verbatim; `pixel`: `[x,y]`.
+//! - Point records (`nearest`) start `index, id?, point, hit, distance,
+//!   signed_distance, inside, winding_number` and go on with the hit fields of the
+//!   closest point (docs/points.md); `hit` is false beyond the point's largest
+//!   distance, where the surface fields are null and `inside` and
+//!   `winding_number` keep their values.
 //! - Every record carries every field of the schema, null where it has no value,
 //!   so readers that infer a schema from the first rows see every column: a miss
 //!   with the default fields is `{"ray":N,"hit":false,"t":null,"position":null,...}`,
@@ -176,11 +181,11 @@ impl Format for Jsonl<'_> {
         let error = matches!(record, Record::Error { .. });
         for (&f, key) in self.schema.fields.iter().zip(&self.keys) {
             match f {
-                Field::Ray => {
+                Field::Ray | Field::Index => {
                     o.key(key);
                     push_int(o.out, input.index);
                 }
-                Field::Id => match &input.id {
+                Field::Id => match input.id {
                     Some(id) => {
                         o.key(key);
                         o.out.extend_from_slice(id.0.as_bytes());
@@ -200,17 +205,22 @@ impl Format for Jsonl<'_> {
                     None if self.schema.has_pixel && !error => o.null(key),
                     None => {}
                 },
+                Field::Point => match input.point {
+                    Some(p) => {
+                        o.key(key);
+                        push_v3(o.out, p.as_vec3());
+                    }
+                    None if !error => o.null(key),
+                    None => {}
+                },
                 _ if error => {}
-                Field::Hit => match record {
-                    Record::Hit { .. } => {
+                Field::Hit => match record.hit() {
+                    Some(hit) => {
                         o.key(key);
-                        o.out.extend_from_slice(b"true");
+                        o.out
+                            .extend_from_slice(if hit { b"true" } else { b"false" });
                     }
-                    Record::Miss { .. } => {
-                        o.key(key);
-                        o.out.extend_from_slice(b"false");
-                    }
-                    _ => o.null(key),
+                    None => o.null(key),
                 },
                 Field::Count => match record {
                     Record::Count { count, .. } => {
@@ -228,9 +238,37 @@ impl Format for Jsonl<'_> {
                     }
                     _ => o.null(key),
                 },
-                f => match record {
-                    Record::Hit { surface, .. } => self.hit_field(&mut o, key, f, surface),
-                    _ => o.null(key),
+                Field::Distance | Field::SignedDistance | Field::WindingNumber => {
+                    let value = match record {
+                        Record::Point { values, .. } => match f {
+                            Field::Distance => values.distance,
+                            Field::SignedDistance => values.signed_distance,
+                            _ => values.winding_number,
+                        },
+                        _ => None,
+                    };
+                    o.key(key);
+                    match value {
+                        Some(x) => push_f32(o.out, x as f32, true),
+                        None => o.out.extend_from_slice(b"null"),
+                    }
+                }
+                Field::Inside => {
+                    o.key(key);
+                    match record {
+                        Record::Point { values, .. } if values.inside.is_some() => {
+                            o.out.extend_from_slice(if values.inside == Some(true) {
+                                b"true"
+                            } else {
+                                b"false"
+                            })
+                        }
+                        _ => o.out.extend_from_slice(b"null"),
+                    }
+                }
+                f => match record.surface() {
+                    Some(surface) => self.hit_field(&mut o, key, f, surface),
+                    None => o.null(key),
                 },
             }
         }

@@ -21,39 +21,111 @@ pub mod png;
 pub use destination::Destination;
 pub use pixel::PixelSample;
 
+use crate::points::InputPoint;
 use crate::query::Query;
-use crate::rays::InputRay;
+use crate::rays::{InputRay, RayId};
 use crate::scene::Scene;
 use crate::surface::{AttributeSet, SurfaceHit};
+use glam::DVec3;
+
+/// What a record says about the input line it answers.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Origin<'a> {
+    /// Position among the data lines, from 0 (`ray` or `index`).
+    pub index: u64,
+    pub id: Option<&'a RayId>,
+    /// Pixel (column, row) of a camera ray.
+    pub pixel: Option<[u32; 2]>,
+    /// The query point of a point record.
+    pub point: Option<DVec3>,
+}
+
+impl<'a> From<&'a InputRay> for Origin<'a> {
+    fn from(r: &'a InputRay) -> Self {
+        Origin {
+            index: r.index,
+            id: r.id.as_ref(),
+            pixel: r.pixel,
+            point: None,
+        }
+    }
+}
+
+impl<'a> From<&'a InputPoint> for Origin<'a> {
+    fn from(p: &'a InputPoint) -> Self {
+        Origin {
+            index: p.index,
+            id: p.id.as_ref(),
+            pixel: None,
+            point: p.point.as_ref().ok().map(|q| q.position),
+        }
+    }
+}
+
+/// What a point record reports beside the closest point's surface.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PointValues {
+    pub distance: Option<f64>,
+    pub signed_distance: Option<f64>,
+    pub inside: Option<bool>,
+    pub winding_number: Option<f64>,
+}
 
 /// One output record.
 #[derive(Clone, Copy, Debug)]
 pub enum Record<'a> {
     Hit {
-        input: &'a InputRay,
+        input: Origin<'a>,
         hit_index: Option<u32>,
         surface: &'a SurfaceHit,
     },
     Miss {
-        input: &'a InputRay,
+        input: Origin<'a>,
     },
     Count {
-        input: &'a InputRay,
+        input: Origin<'a>,
         count: u32,
     },
+    /// A point's answer: its closest point (None beyond its largest distance,
+    /// or when the run does not look for one) and the other values.
+    Point {
+        input: Origin<'a>,
+        surface: Option<&'a SurfaceHit>,
+        values: &'a PointValues,
+    },
     Error {
-        input: &'a InputRay,
+        input: Origin<'a>,
         message: &'a str,
     },
 }
 
 impl<'a> Record<'a> {
-    pub fn input(&self) -> &'a InputRay {
+    pub fn input(&self) -> Origin<'a> {
         match *self {
             Record::Hit { input, .. }
             | Record::Miss { input }
             | Record::Count { input, .. }
+            | Record::Point { input, .. }
             | Record::Error { input, .. } => input,
+        }
+    }
+
+    /// The surface the record's hit fields come from.
+    pub fn surface(&self) -> Option<&'a SurfaceHit> {
+        match *self {
+            Record::Hit { surface, .. } => Some(surface),
+            Record::Point { surface, .. } => surface,
+            _ => None,
+        }
+    }
+
+    /// The `hit` field: whether there is a hit (or closest point).
+    pub fn hit(&self) -> Option<bool> {
+        match self {
+            Record::Hit { .. } => Some(true),
+            Record::Miss { .. } => Some(false),
+            Record::Point { surface, .. } => Some(surface.is_some()),
+            _ => None,
         }
     }
 }
@@ -120,12 +192,20 @@ pub enum Field {
     FrontFacing,
     GeometricNormal,
     Count,
+    /// Point records: the position among the data lines.
+    Index,
+    /// Point records: the query point.
+    Point,
+    Distance,
+    SignedDistance,
+    Inside,
+    WindingNumber,
     /// The attribute at this position of the schema's [`AttributeSet`].
     Attribute(usize),
 }
 
 impl Field {
-    const NAMED: [(&'static str, Field); 22] = [
+    const NAMED: [(&'static str, Field); 28] = [
         ("ray", Field::Ray),
         ("id", Field::Id),
         ("pixel", Field::Pixel),
@@ -148,6 +228,30 @@ impl Field {
         ("front_facing", Field::FrontFacing),
         ("geometric_normal", Field::GeometricNormal),
         ("count", Field::Count),
+        ("index", Field::Index),
+        ("point", Field::Point),
+        ("distance", Field::Distance),
+        ("signed_distance", Field::SignedDistance),
+        ("inside", Field::Inside),
+        ("winding_number", Field::WindingNumber),
+    ];
+
+    /// Fields of ray records only.
+    const RAY_ONLY: [Field; 5] = [
+        Field::Ray,
+        Field::Pixel,
+        Field::HitIndex,
+        Field::T,
+        Field::Count,
+    ];
+    /// Fields of point records only.
+    const POINT_ONLY: [Field; 6] = [
+        Field::Index,
+        Field::Point,
+        Field::Distance,
+        Field::SignedDistance,
+        Field::Inside,
+        Field::WindingNumber,
     ];
 
     pub fn name<'a>(&self, attrs: &'a AttributeSet) -> &'a str {
@@ -165,8 +269,27 @@ impl Field {
     pub fn is_hit_data(&self) -> bool {
         !matches!(
             self,
-            Field::Ray | Field::Id | Field::Pixel | Field::Hit | Field::Count
+            Field::Ray
+                | Field::Id
+                | Field::Pixel
+                | Field::Hit
+                | Field::Count
+                | Field::Index
+                | Field::Point
+                | Field::SignedDistance
+                | Field::Inside
+                | Field::WindingNumber
         )
+    }
+
+    /// How many numbers the field holds (CSV columns).
+    pub fn width(&self, attrs: &AttributeSet) -> usize {
+        match self {
+            Field::Position | Field::GeometricNormal | Field::Point => 3,
+            Field::Pixel => 2,
+            Field::Attribute(i) => attrs.entries[*i].1,
+            _ => 1,
+        }
     }
 }
 
@@ -191,10 +314,9 @@ impl Schema {
         scene: &Scene,
     ) -> Result<Schema, String> {
         let fields = match fields {
-            Some(names) => parse_fields(names, &attributes, scene)?,
+            Some(names) => parse_fields(names, &attributes, scene, Kind::Rays)?,
             None => default_fields(query, &attributes, scene.files()),
         };
-        let _ = scene;
         Ok(Schema {
             fields,
             attributes,
@@ -204,9 +326,82 @@ impl Schema {
         })
     }
 
+    /// The fields of point records (`nearest`): the user's `--fields`, or the
+    /// defaults, with `signed_distance` and `inside` when the run has a sign and
+    /// `winding_number` when the sign comes from it. A field the run cannot
+    /// give is an error naming the option that gives it.
+    pub fn for_points(
+        fields: Option<&[String]>,
+        attributes: AttributeSet,
+        scene: &Scene,
+        sign: crate::query::Sign,
+    ) -> Result<Schema, String> {
+        use crate::query::Sign;
+        use Field::*;
+        let fields = match fields {
+            Some(names) => {
+                let f = parse_fields(names, &attributes, scene, Kind::Points)?;
+                if sign == Sign::None
+                    && let Some(bad) = f.iter().find(|f| matches!(f, SignedDistance | Inside))
+                {
+                    return Err(format!(
+                        "--fields: {} needs a sign: drop --sign none",
+                        bad.name(&attributes)
+                    ));
+                }
+                f
+            }
+            None => {
+                let mut f = vec![Index, Id];
+                if scene.files() > 1 {
+                    f.push(File);
+                }
+                f.extend([Point, Hit, Distance]);
+                if sign != Sign::None {
+                    f.extend([SignedDistance, Inside]);
+                }
+                if sign == Sign::Winding {
+                    f.push(WindingNumber);
+                }
+                f.extend([
+                    Position,
+                    U,
+                    V,
+                    Triangle,
+                    Face,
+                    Mesh,
+                    MeshName,
+                    Primitive,
+                    Node,
+                    NodeName,
+                    Instance,
+                    Material,
+                    FrontFacing,
+                    GeometricNormal,
+                ]);
+                f.extend((0..attributes.entries.len()).map(Attribute));
+                f
+            }
+        };
+        Ok(Schema {
+            fields,
+            attributes,
+            error_column: false,
+            has_id: true,
+            has_pixel: false,
+        })
+    }
+
     pub fn has(&self, f: Field) -> bool {
         self.fields.contains(&f)
     }
+}
+
+/// Which records a field list is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Rays,
+    Points,
 }
 
 fn default_fields(query: Query, attrs: &AttributeSet, files: u32) -> Vec<Field> {
@@ -247,12 +442,30 @@ fn parse_fields(
     names: &[String],
     attrs: &AttributeSet,
     scene: &Scene,
+    kind: Kind,
 ) -> Result<Vec<Field>, String> {
+    let other = match kind {
+        Kind::Rays => &Field::POINT_ONLY[..],
+        Kind::Points => &Field::RAY_ONLY[..],
+    };
+    let named = || Field::NAMED.iter().filter(|(_, f)| !other.contains(f));
     let mut out = Vec::new();
     for raw in names {
         let name = raw.trim();
-        let field = Field::NAMED
+        if let Some((_, f)) = Field::NAMED
             .iter()
+            .find(|(n, f)| *n == name && other.contains(f))
+        {
+            let (what, hint) = match (kind, f) {
+                (Kind::Points, Field::T) => ("a ray field", " (points report distance)"),
+                (Kind::Points, Field::Ray) => ("a ray field", " (points are numbered by index)"),
+                (Kind::Points, _) => ("a ray field", ""),
+                (Kind::Rays, Field::Distance) => ("a point field", " (rays report t)"),
+                (Kind::Rays, _) => ("a point field", " (raypick nearest reports it)"),
+            };
+            return Err(format!("--fields: {name:?} is {what}{hint}"));
+        }
+        let field = named()
             .find(|(n, _)| *n == name)
             .map(|(_, f)| *f)
             .or_else(|| {
@@ -266,7 +479,7 @@ fn parse_fields(
             Some(f) if !out.contains(&f) => out.push(f),
             Some(_) => return Err(format!("--fields: {name:?} is listed twice")),
             None => {
-                let mut known: Vec<&str> = Field::NAMED.iter().map(|(n, _)| *n).collect();
+                let mut known: Vec<&str> = named().map(|(n, _)| *n).collect();
                 known.extend(attrs.entries.iter().map(|(n, _, _)| n.as_str()));
                 let hint = if scene.attributes().iter().any(|a| a.name == name) {
                     " (it is an attribute: add it to --attributes)".to_string()

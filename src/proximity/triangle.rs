@@ -157,7 +157,11 @@ pub fn lower_bounds4(p: [f32; 3], v: &[[[f32; 4]; 3]; 3]) -> [f32; 4] {
         let big = |x: [f32; 3]| x[0].abs().max(x[1].abs()).max(x[2].abs());
         let margin = 64.0 * EPS * (big(p) + big(a).max(big(b)).max(big(c)));
         let d = near.sqrt() - margin;
-        *o = if sound && outside && d > 0.0 { d * d * (1.0 - 8.0 * EPS) } else { 0.0 };
+        *o = if sound && outside && d > 0.0 {
+            d * d * (1.0 - 8.0 * EPS)
+        } else {
+            0.0
+        };
     }
     out
 }
