@@ -10,8 +10,13 @@ describes the machine and the time the figures were measured. Flags override the
 run row; without a run row, the machine the report is generated on is described.
 
 Every figure is the median over the rounds, with min-max; ratios are of medians.
+
+The "Point queries" section appears only when the results have its rows:
+"points|SCENE|QUERY|LIB" (LIB raypick, open3d, libigl or fcpw; mpoints_per_s, build_s,
+api, build_in_query, points, triangles) and "sdfgrid|SCENE|N|raypick|open3d" (wall_s,
+rss_kb; Open3D's also query_s); the run row's peers, points_threads say what ran.
 """
-import argparse, json, platform, statistics, subprocess, datetime, os
+import argparse, json, math, platform, statistics, subprocess, datetime, os
 
 ap = argparse.ArgumentParser()
 ap.add_argument("results"); ap.add_argument("out")
@@ -246,6 +251,166 @@ if st:
         L.append(f"Check: {st[-1].split('|')[1]} rays peak at {big / 1024:.0f} MB, "
                  f"{st[0].split('|')[1]} rays at {small / 1024:.0f} MB "
                  f"({big / small:.2f}×; target: no more, 5% slack for allocator noise): {verdict}.\n")
+
+# ---- point queries (only when the run has them)
+PT_LIBS = [("open3d", "Open3D"), ("libigl", "libigl"), ("fcpw", "FCPW")]
+# What each library offers: a cell of a query it lacks says "n/a", one not measured "–".
+PT_OFFERS = {"raypick": {"nearest", "signed-distance", "winding", "inside"},
+             "open3d": {"nearest", "distance", "signed-distance", "inside"},
+             "libigl": {"nearest", "distance", "signed-distance", "winding", "inside"},
+             "fcpw": {"nearest", "distance", "signed-distance", "inside"}}
+PT_ORDER = ["nearest", "distance", "signed-distance", "inside", "winding"]
+
+
+def sig(x, n=3):
+    """x with n significant digits (point-query throughputs span four decades)."""
+    if x == 0:
+        return "0"
+    d = max(0, n - 1 - int(math.floor(math.log10(abs(x)))))
+    return f"{x:.{d}f}"
+
+
+def fmt_sig(xs):
+    if not xs:
+        return "–"
+    m = med(xs)
+    if len(xs) == 1:
+        return sig(m)
+    return f"{sig(m)} ({sig(min(xs))}–{sig(max(xs))})"
+
+
+def pt_ratio(rp, peer):
+    """raypick / peer throughput; below 1.0 (raypick behind) in bold."""
+    if not (rp and peer):
+        return "–"
+    r = rp / peer
+    return f"**{r:.2f}× behind**" if r < 1 else f"{r:.2f}×"
+
+
+pt_scenes = []
+for r in rows:
+    if r["tag"].startswith("points|"):
+        _, scene, q, who = r["tag"].split("|")
+        if scene not in pt_scenes:
+            pt_scenes.append(scene)
+sdf_tags = sorted({r["tag"] for r in rows if r["tag"].startswith("sdfgrid|")})
+pt_behind = []
+if pt_scenes or sdf_tags:
+    L.append("## Point queries\n")
+    L.append(f"Mpoints/s, higher is better, {run.get('points_threads', 2)} threads for raypick and "
+             "every other library alike. The points are uniform in the mesh's bounding box "
+             "scaled 1.5× about its centre (`bench/points_gen.py`, fixed seed), the same "
+             "CSV file for every library; each library loads the mesh and the points once, "
+             "builds once, and the figure is the median of the repeated query "
+             "(`raypick bench MESH --points FILE --query Q`; `bench/points_bench.py` for "
+             "the others, in process, arrays converted before the clock starts). "
+             "Ratios are raypick / the other library; below 1.0× raypick is behind, and "
+             "those cells say so. n/a: the library has no such query. raypick's `distance` "
+             "row is its `nearest` query, which answers the distance too.\n")
+    L.append("| scene | query | points | triangles | raypick | Open3D | raypick / Open3D | libigl | "
+             "raypick / libigl | FCPW | raypick / FCPW |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|")
+    apis = {}
+    for scene in pt_scenes:
+        qs = [q for q in PT_ORDER if any(r["tag"].startswith(f"points|{scene}|{q}|") for r in rows)]
+        for q in qs:
+            rq = "nearest" if q == "distance" else q
+            rp = vals(f"points|{scene}|{rq}|raypick", "mpoints_per_s")
+            anyrow = [r for r in rows if r["tag"].startswith(f"points|{scene}|{q}|") or
+                      r["tag"] == f"points|{scene}|{rq}|raypick"]
+            npts = next((r.get("points") for r in anyrow if r.get("points")), "?")
+            tris = next((r.get("triangles") for r in anyrow if r.get("triangles")), "?")
+            if rq not in PT_OFFERS["raypick"]:
+                rcell = "n/a"
+            else:
+                rcell = fmt_sig(rp) + (" (nearest)" if q == "distance" and rp else "")
+            cells = [rcell]
+            for lib, label in PT_LIBS:
+                pv = vals(f"points|{scene}|{q}|{lib}", "mpoints_per_s")
+                for r in sel(f"points|{scene}|{q}|{lib}"):
+                    if r.get("api"):
+                        apis.setdefault(lib, {})[q] = (r["api"], r.get("build_in_query"))
+                if not pv and q not in PT_OFFERS[lib]:
+                    cells += ["n/a", "–"]
+                    continue
+                cells += [fmt_sig(pv), pt_ratio(med(rp), med(pv))]
+                if med(rp) and med(pv) and med(rp) < med(pv):
+                    pt_behind.append(f"| {scene}, {q} | {sig(med(rp))} | {label} | {sig(med(pv))} | "
+                                     f"{med(rp) / med(pv):.2f}× |")
+            L.append(f"| {scene} | {q} | {npts} | {tris} | " + " | ".join(cells) + " |")
+    L.append("")
+    if apis:
+        L.append("What each library ran (the timed call; † the call builds its own tree every "
+                 "time, so its figure includes the build):\n")
+        for lib, label in PT_LIBS:
+            if lib in apis:
+                parts = [f"{q}: `{api}`{' †' if inq else ''}" for q, (api, inq) in
+                         sorted(apis[lib].items(), key=lambda kv: PT_ORDER.index(kv[0]))]
+                L.append(f"- {label}: " + "; ".join(parts))
+        if run.get("peers"):
+            L.append(f"- Versions: {run['peers']}")
+        L.append("- Threads: raypick `--threads N`; Open3D `o3d.utility.set_max_threads(N)` (oneTBB has no "
+                 "environment variable) and `nthreads=N` on every RaycastingScene call; libigl "
+                 "`IGL_NUM_THREADS=N`; FCPW starts one thread per online CPU in its batch queries (no "
+                 "setting), so with N below the CPUs the process is pinned to N of them; "
+                 "OMP/MKL/OpenBLAS variables set to N for all.")
+        L.append("")
+    # build seconds
+    brows = []
+    for scene in pt_scenes:
+        cells = []
+        for who in ["raypick"] + [lib for lib, _ in PT_LIBS]:
+            bs = [r["build_s"] for r in rows if r["tag"].startswith(f"points|{scene}|") and
+                  r["tag"].endswith(f"|{who}") and r.get("build_s") is not None]
+            cells.append(fmt(bs))
+        brows.append(f"| {scene} | " + " | ".join(cells) + " |")
+    if brows:
+        L.append("Build seconds for the point queries (over every query's rows; libigl: "
+                 "`igl.AABB.init`, the tree of its closest-point query):\n")
+        L.append("| scene | raypick | Open3D | libigl | FCPW |")
+        L.append("|---|---|---|---|---|")
+        L.extend(brows)
+        L.append("")
+    grids = []
+    for t in sdf_tags:
+        _, scene, n, _who = t.split("|")
+        if (scene, n) not in grids:
+            grids.append((scene, n))
+    if grids:
+        L.append("Signed distance on a grid: `raypick sdf MESH --grid N -o grid.npy` as a whole "
+                 "process (load, build, compute, write; wall seconds and peak RSS by "
+                 "/usr/bin/time) vs Open3D's `compute_signed_distance` on the same N³ cell "
+                 "centres (the scene bounds grown by 0.1× the largest side), by "
+                 "`bench/points_bench.py open3d MESH grid:N signed-distance --save grid.npy`. "
+                 "The ratio is of Open3D's build + query seconds, in process, to raypick's whole "
+                 "process: above 1.0× raypick is faster even with its load and write counted. "
+                 "Open3D's whole process (starting Python, importing Open3D, the mesh from its "
+                 "binary cache, saving the .npy) is in the last columns.\n")
+        L.append("| scene | grid | points | raypick wall s | raypick RSS MB | Open3D build + query s | "
+                 "Open3D / raypick | Open3D wall s | Open3D RSS MB |")
+        L.append("|---|---|---|---|---|---|---|---|---|")
+        for scene, n in grids:
+            rt, ot = f"sdfgrid|{scene}|{n}|raypick", f"sdfgrid|{scene}|{n}|open3d"
+            rw = vals(rt, "wall_s")
+            ow = [r["build_s"] + r["query_s"] for r in sel(ot) if r.get("build_s") is not None]
+            r = med(ow) / med(rw) if rw and ow else None
+            rcell = "–" if r is None else (f"**{r:.2f}× (raypick behind)**" if r < 1 else f"{r:.2f}×")
+            if r is not None and r < 1:
+                pt_behind.append(f"| sdf grid {n}³, {scene} (seconds, lower is better) | {med(rw):.2f} | "
+                                 f"Open3D | {med(ow):.2f} | {r:.2f}× |")
+            L.append(f"| {scene} | {n}³ | {int(n) ** 3} | {fmt(rw, 2)} | {fmt(vals(rt, 'rss_kb'), 0, 1 / 1024)} | "
+                     f"{fmt(ow, 2)} | {rcell} | {fmt(vals(ot, 'wall_s'), 2)} | {fmt(vals(ot, 'rss_kb'), 0, 1 / 1024)} |")
+        L.append("")
+    L.append("### Point-query rows where raypick is behind\n")
+    if pt_behind:
+        L.append("| row | raypick | library | theirs | ratio (raypick ahead above 1.0×) |")
+        L.append("|---|---|---|---|---|")
+        L.extend(pt_behind)
+    elif any(r["tag"].startswith("points|") and r["tag"].endswith("|raypick") for r in rows):
+        L.append("None: raypick was ahead of every library on every point-query row it has.")
+    else:
+        L.append("No raypick point-query figures in this run, so no comparison.")
+    L.append("")
 
 # ---- where raypick is behind
 L.append("## Rows where raypick is behind\n")

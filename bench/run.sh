@@ -1,17 +1,47 @@
 #!/usr/bin/env bash
 # raypick's benchmark: generates the scenes and rays, runs `raypick bench` and
 # `raypick cast`, and (when Python with embreex is available) Embree on the same
-# scenes and rays in the same run, alternating the two; writes the report with
-# bench/report.py.
+# scenes and rays in the same run, alternating the two; then the point queries
+# (nearest, signed distance, winding number, inside) of `raypick bench --points`
+# beside Open3D, libigl and FCPW, and `raypick sdf` beside Open3D's signed distance
+# on the same grid; writes the report with bench/report.py.
 #
-#   bench/run.sh            full run (7-10 minutes on 2 cores, about 1.1 GB of scratch)
-#   bench/run.sh --quick    smaller scenes and fewer repeats
+#   bench/run.sh            full run (7-10 minutes on 2 cores before the point
+#                           queries, which add more: libigl's closest points alone
+#                           take about 20 s a round on the sphere; about 1.2 GB of scratch)
+#   bench/run.sh --quick    smaller scenes, fewer points and repeats, a 64^3 sdf grid
 #   bench/run.sh --no-embree
+#   bench/run.sh --no-peers    the point queries of raypick only
+#   bench/run.sh --no-points   no point-query section at all
 #
 # Environment: BENCH_DATA (scratch directory, default target/bench-data),
 # BENCH_VENV (Python venv for embreex/trimesh/numpy, default target/bench-venv;
-# created with pip if missing), BENCH_OUT (the report, default BENCHMARKS.md at the
-# repository root), CARGO_TARGET_DIR, ROUNDS, REPEAT.
+# created with pip if missing), BENCH_PEERS_VENV (a second venv, default
+# target/bench-peers-venv, for the point-query libraries: open3d-cpu, or open3d where
+# -cpu has no wheel for this Python, libigl, fcpw and numpy, each installed on its
+# own so one that does not install leaves only its own columns empty; kept apart from
+# the Embree venv so Open3D's dependencies and numpy pins cannot break embreex),
+# BENCH_OUT (the report, default BENCHMARKS.md at the repository root),
+# CARGO_TARGET_DIR, ROUNDS, REPEAT; for the point queries PT_N (points, default
+# 200000, quick 50000), PT_REPEAT (default REPEAT), PT_THREADS (threads for raypick
+# and the peers alike, default 2, the count the Embree rows use), PT_BUDGET (seconds
+# after which a slow peer stops repeating, default 60) and SDF_GRID (default 128,
+# quick 64).
+#
+# Point queries: bench/points_gen.py writes the points (N uniform in 1.5x the mesh's
+# bounding box, fixed seed, CSV `x,y,z`) for sphere7 and the soup; each round runs
+#   raypick bench MESH --points PTS --query Q --repeat K --threads T -q | tail -n 1
+# for Q in nearest, signed-distance, winding, inside, alternated with
+# bench/points_bench.py (Open3D: nearest, distance, signed-distance, inside; libigl:
+# nearest, winding, inside; FCPW: nearest, signed-distance, inside), tagged
+# "points|SCENE|Q|LIB". The sdf rows ("sdfgrid|SCENE|N|raypick" and "...|open3d"):
+# `raypick sdf MESH --grid N -o grid.npy` timed as a whole process by /usr/bin/time
+# (wall, peak RSS), and points_bench.py computing Open3D's compute_signed_distance on
+# the same N^3 cell centres and saving them as .npy (its JSON has the in-process
+# build and query seconds the report compares; /usr/bin/time its whole process).
+# raypick rows are left out, with a message, while this raypick has
+# no `bench --points` or `sdf`. bench/compare_points.py (not run here) checks
+# raypick's answers against Open3D's on the same files.
 #
 # The raw figures go to $BENCH_DATA/results.jsonl, one JSON object per line, with a
 # last row tagged "run" that records the machine, the date and the versions. When
@@ -24,11 +54,15 @@ set -euo pipefail
 
 QUICK=0
 EMBREE=1
+PEERS=1
+POINTS=1
 for a in "$@"; do
   case "$a" in
     --quick) QUICK=1 ;;
     --no-embree) EMBREE=0 ;;
-    *) echo "usage: bench/run.sh [--quick] [--no-embree]" >&2; exit 2 ;;
+    --no-peers) PEERS=0 ;;
+    --no-points) POINTS=0 ;;
+    *) echo "usage: bench/run.sh [--quick] [--no-embree] [--no-peers] [--no-points]" >&2; exit 2 ;;
   esac
 done
 
@@ -36,6 +70,7 @@ ROOT=$(cd "$(dirname "$0")/.." && pwd)
 export CARGO_TARGET_DIR=${CARGO_TARGET_DIR:-$ROOT/target}
 DATA=${BENCH_DATA:-$CARGO_TARGET_DIR/bench-data}
 VENV=${BENCH_VENV:-$CARGO_TARGET_DIR/bench-venv}
+PEERS_VENV=${BENCH_PEERS_VENV:-$CARGO_TARGET_DIR/bench-peers-venv}
 OUT=$DATA/results.jsonl
 REPORT=${BENCH_OUT:-$ROOT/BENCHMARKS.md}
 mkdir -p "$DATA"
@@ -45,10 +80,13 @@ STARTED=$(date -u '+%Y-%m-%d %H:%M')
 if [ $QUICK = 1 ]; then
   ROUNDS=${ROUNDS:-2}; REPEAT=${REPEAT:-3}
   SPHERE_BIG=7; TERRAIN_N=300; SOUP_N=100000; CAM=512; NRAND=200000; NSTREAM=2000000
+  PT_N=${PT_N:-50000}; SDF_GRID=${SDF_GRID:-64}
 else
   ROUNDS=${ROUNDS:-3}; REPEAT=${REPEAT:-5}
   SPHERE_BIG=8; TERRAIN_N=708; SOUP_N=1000000; CAM=1024; NRAND=1000000; NSTREAM=10000000
+  PT_N=${PT_N:-200000}; SDF_GRID=${SDF_GRID:-128}
 fi
+PT_REPEAT=${PT_REPEAT:-$REPEAT}; PT_THREADS=${PT_THREADS:-2}; PT_BUDGET=${PT_BUDGET:-60}
 
 log() { echo "[bench $(date -u +%H:%M:%S)] $*" >&2; }
 need_time() {
@@ -78,6 +116,40 @@ if [ $EMBREE = 1 ]; then
     PY=$VENV/bin/python
   else
     log "embreex unavailable: Embree columns will be empty"
+  fi
+fi
+
+# The point-query peers, in their own venv. Each library is installed and checked on
+# its own; one that does not install or import leaves its columns empty.
+PPY=""
+PEER_LIBS=""
+if [ $POINTS = 1 ] && [ $PEERS = 1 ]; then
+  peer_import() { "$PEERS_VENV/bin/python" -c "import $1" 2>/dev/null; }
+  peer_pip() { "$PEERS_VENV/bin/pip" install -q "$@" >&2; }
+  [ -x "$PEERS_VENV/bin/python" ] || { log "setting up $PEERS_VENV"; python3 -m venv "$PEERS_VENV" >&2 || true; }
+  if [ -x "$PEERS_VENV/bin/python" ]; then
+    peer_import numpy || peer_pip numpy || true
+    if ! peer_import open3d; then
+      log "installing open3d-cpu (or open3d) into $PEERS_VENV"
+      peer_pip open3d-cpu || peer_pip open3d || true
+      if ! peer_import open3d && "$PEERS_VENV/bin/python" -c "import open3d" 2>&1 | grep -q 'libusb-1.0'; then
+        # Open3D's wheels link libusb (for its camera drivers) without shipping it.
+        log "Open3D needs libusb-1.0: trying apt-get install libusb-1.0-0"
+        (apt-get install -y libusb-1.0-0 >/dev/null 2>&1 || sudo apt-get install -y libusb-1.0-0 >/dev/null 2>&1) || true
+      fi
+    fi
+    peer_import igl || { log "installing libigl into $PEERS_VENV"; peer_pip libigl || true; }
+    peer_import fcpw || { log "installing fcpw into $PEERS_VENV"; peer_pip fcpw || true; }
+    for m in open3d igl fcpw; do
+      if peer_import "numpy, $m"; then
+        PEER_LIBS="$PEER_LIBS ${m/igl/libigl}"
+      else
+        log "$m unavailable: its point-query columns will be empty"
+      fi
+    done
+    [ -n "$PEER_LIBS" ] && PPY=$PEERS_VENV/bin/python
+  else
+    log "no venv for the point-query libraries: their columns will be empty"
   fi
 fi
 
@@ -195,15 +267,108 @@ for n in $((NSTREAM / 10)) $NSTREAM; do
   emit "stream|$n" "$(python3 -c 'import json; a=json.load(open("time.json")); a.update(json.loads(open("stats.json").read().strip().splitlines()[-1])); print(json.dumps(a))')"
 done
 
+# ---- point queries: raypick vs Open3D / libigl / FCPW, alternated ----------------
+if [ $POINTS = 1 ]; then
+  RP_POINTS=0; RP_SDF=0
+  if "$R" bench --help 2>/dev/null | grep -q -- '--points'; then RP_POINTS=1
+  else log "this raypick's bench has no --points: raypick's point-query columns will be empty"; fi
+  if "$R" sdf --help >/dev/null 2>&1; then RP_SDF=1
+  else log "this raypick has no sdf command: raypick's sdf grid row will be empty"; fi
+  # The queries each peer offers and is run for (points_bench.py says what it calls).
+  peer_queries() {
+    case "$1" in
+      open3d) echo "nearest distance signed-distance inside" ;;
+      libigl) echo "nearest winding inside" ;;
+      fcpw) echo "nearest signed-distance inside" ;;
+    esac
+  }
+  # One peer row: its JSON line is emitted, a failure only logged (its cell stays empty).
+  peer_row() { # tag lib mesh points query extra-args...
+    local tag=$1 lib=$2 mesh=$3 pts=$4 q=$5; shift 5
+    local line
+    if line=$("$PPY" "$ROOT/bench/points_bench.py" "$lib" "$mesh" "$pts" "$q" --repeat "$PT_REPEAT" \
+        --threads "$PT_THREADS" --budget "$PT_BUDGET" "$@" 2>>"$DATA/peers.log" | tail -n 1) && [ -n "$line" ]; then
+      emit "$tag" "$line"
+    else
+      log "$lib $q on $mesh failed: its cell stays empty (see $DATA/peers.log)"
+    fi
+  }
+  PT_CASES=("sphere7|sphere7.obj" "soup|soup$SOUP_N.obj")
+  for c in "${PT_CASES[@]}"; do
+    IFS='|' read -r name mesh <<< "$c"
+    pts=pts_${mesh%.obj}_$PT_N.csv
+    [ -s "$pts" ] || python3 "$ROOT/bench/points_gen.py" random "$mesh" "$PT_N" "$pts"
+    for q in nearest distance signed-distance winding inside; do
+      for round in $(seq "$ROUNDS"); do
+        # raypick's nearest answers the distance too: it has no distance-only query.
+        if [ $RP_POINTS = 1 ] && [ $q != distance ]; then
+          log "points $name $q round $round: raypick"
+          line=$("$R" bench "$mesh" --points "$pts" --query $q --repeat "$PT_REPEAT" --threads "$PT_THREADS" -q | tail -n 1)
+          emit "points|$name|$q|raypick" "$line"
+        fi
+        for lib in $PEER_LIBS; do
+          case " $(peer_queries $lib) " in *" $q "*) ;; *) continue ;; esac
+          log "points $name $q round $round: $lib"
+          peer_row "points|$name|$q|$lib" $lib "$mesh" "$pts" $q
+        done
+      done
+    done
+  done
+
+  # The sdf grid: raypick sdf as a whole process vs Open3D's signed distance on the same
+  # cell centres (points_bench.py makes them from grid:N, reads the mesh from the binary
+  # cache the point rows left, and saves the answers as .npy; its JSON has the build and
+  # query seconds the report compares, /usr/bin/time its whole process).
+  sdf_mesh=soup$SOUP_N.obj
+  for round in $(seq "$ROUNDS"); do
+    if [ $RP_SDF = 1 ]; then
+      log "sdf grid $SDF_GRID round $round: raypick"
+      /usr/bin/time -f '{"wall_s": %e, "rss_kb": %M}' -o time.json \
+        "$R" sdf "$sdf_mesh" --grid "$SDF_GRID" -o grid_raypick.npy --threads "$PT_THREADS" -q > sdf.out 2> sdf.err
+      emit "sdfgrid|soup|$SDF_GRID|raypick" "$(python3 -c '
+import json
+a = json.load(open("time.json"))
+for l in (open("sdf.out").read().strip().splitlines() + open("sdf.err").read().strip().splitlines())[-1:]:
+    try: a.update(json.loads(l))
+    except ValueError: pass
+print(json.dumps(a))')"
+    fi
+    case " $PEER_LIBS " in *" open3d "*)
+      log "sdf grid $SDF_GRID round $round: open3d"
+      if /usr/bin/time -f '{"wall_s": %e, "rss_kb": %M}' -o time.json \
+          "$PPY" "$ROOT/bench/points_bench.py" open3d "$sdf_mesh" "grid:$SDF_GRID" signed-distance \
+          --repeat 1 --threads "$PT_THREADS" --save grid_open3d.npy > sdf.out 2>>"$DATA/peers.log"; then
+        emit "sdfgrid|soup|$SDF_GRID|open3d" "$(python3 -c '
+import json
+a = json.load(open("time.json")); a.update(json.loads(open("sdf.out").read().strip().splitlines()[-1])); print(json.dumps(a))')"
+      else
+        log "open3d sdf grid failed: its cell stays empty (see $DATA/peers.log)"
+      fi ;;
+    esac
+  done
+fi
+
 # ---- report ---------------------------------------------------------------------
 EMBREE_VERSION=""
 [ -n "$PY" ] && EMBREE_VERSION=$("$PY" -c 'import importlib.metadata as m; print("embreex", m.version("embreex"), "trimesh", m.version("trimesh"), "numpy", m.version("numpy"))' 2>/dev/null || true)
+PEERS_VERSION=""
+[ -n "$PPY" ] && PEERS_VERSION=$("$PPY" -c '
+import importlib.metadata as m, sys
+out = []
+for names in [["open3d-cpu", "open3d"], ["libigl"], ["fcpw"], ["numpy"]]:
+    for d in names:
+        try:
+            out.append(d + " " + m.version(d)); break
+        except m.PackageNotFoundError:
+            pass
+print(", ".join(out) + "; Python " + sys.version.split()[0])' 2>/dev/null || true)
 # The facts of this run, so the report describes the machine and time of the
 # figures however late it is regenerated.
 python3 - "$OUT" "$STARTED" "$(date -u '+%Y-%m-%d %H:%M')" "$QUICK" "$ROUNDS" "$REPEAT" \
-  "$("$R" --version)" "$(rustc --version)" "$EMBREE_VERSION" <<'PY'
+  "$("$R" --version)" "$(rustc --version)" "$EMBREE_VERSION" "$PEERS_VERSION" \
+  "$([ $POINTS = 1 ] && echo "$PT_N $PT_REPEAT $PT_THREADS $SDF_GRID")" <<'PY'
 import json, os, platform, subprocess, sys
-out, start, end, quick, rounds, repeat, raypick, rustc, embree = sys.argv[1:10]
+out, start, end, quick, rounds, repeat, raypick, rustc, embree, peers, points = sys.argv[1:12]
 def lscpu(field):
     try:
         for l in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines():
@@ -222,6 +387,11 @@ run = {"tag": "run", "date_start": start, "date_end": end, "cpu": lscpu("Model n
        "sockets": lscpu("Socket(s)"), "simd": [f for f in ["avx2", "fma", "avx512f"] if f in flags],
        "os": platform.platform(), "loadavg": loadavg, "quick": int(quick), "rounds": int(rounds),
        "repeat": int(repeat), "raypick": raypick, "rustc": rustc, "embree": embree}
+if peers:
+    run["peers"] = peers
+if points:
+    n, k, t, g = points.split()
+    run.update({"points_n": int(n), "points_repeat": int(k), "points_threads": int(t), "sdf_grid": int(g)})
 with open(out, "a") as f:
     f.write(json.dumps(run) + "\n")
 PY
