@@ -36,8 +36,8 @@ What is compared (diag: the diagonal of the scene bounds):
              in float32, whose rounding at these coordinates is about 1e-7 of diag).
   position   the fraction of points whose closest positions are more than P·diag apart
              (P = 1e-5) is reported. Such a position is still right when it lies on the
-             surface (the peer's distance from it to the mesh at most A·diag) and the
-             distances agree: a tie, or a near-tie of nearly coplanar triangles, where
+             surface (the peer's distance from it to the mesh at most A·diag) and is as
+             far from the point as the peer's (within the distance tolerance): a tie, or a near-tie of nearly coplanar triangles, where
              float32 rounding of distances (about 1e-7 of d) moves the closest point by
              up to about sqrt(1e-7)·d; these are counted apart. Fails when more than X
              of the points (default 0) have a position that is not.
@@ -256,7 +256,8 @@ def compare(rp, peer, P, diag, watertight, a, rep, np, on_surface, who="raypick"
     idx = np.flatnonzero(far & ~np.isnan(sep))
     if len(idx):
         off[idx] = on_surface(pr[idx].astype(np.float32))
-    ties = far & ~bad & (off <= floor)
+    reach = np.linalg.norm(pr - P.astype(np.float64), axis=1)  # |position - point|
+    ties = far & (off <= floor) & (np.abs(reach - dp) <= tol)
     wrong = far & ~ties
     frac = float(far.mean())
     wfrac = float(wrong.mean())
@@ -271,8 +272,7 @@ def compare(rp, peer, P, diag, watertight, a, rep, np, on_surface, who="raypick"
                  f"surface), peer {pp[i].tolist()}")
 
     # raypick's answers among themselves
-    own = np.linalg.norm(pr - P.astype(np.float64), axis=1)
-    inc = ~miss & (np.abs(own - dr) > a.dist_rel * dr + floor)
+    inc = ~miss & (np.abs(reach - dr) > a.dist_rel * dr + floor)
     sd = rp["signed_distance"]
     inc_sd = ~np.isnan(sd) & ~miss & (np.abs(np.abs(sd) - dr) > a.dist_rel * dr + floor)
     sdm = np.isnan(sd)
@@ -285,7 +285,7 @@ def compare(rp, peer, P, diag, watertight, a, rep, np, on_surface, who="raypick"
     band = dp > a.sign_band * diag
     rep.figures["sign_points"] = int(band.sum())
     if not watertight:
-        rep.line(f"  [skip] sign: the mesh is not watertight (signs are not defined by it alone)")
+        rep.line("  [skip] sign: the mesh is not watertight (signs are not defined by it alone)")
         return
     sp = peer["signed_distance"] < 0
     sr = sd < 0

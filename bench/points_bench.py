@@ -71,7 +71,8 @@ does not offer QUERY, 4 when LIB cannot be imported.
 --answers OUT        every answer the library offers, one row per point, in the columns
                      `raypick nearest --fields point,distance,position,signed_distance,inside`
                      writes (point, distance, position_x/y/z, signed_distance, inside as
-                     true/false; libigl adds winding); .csv or .npz (same names as arrays)
+                     true/false; libigl adds winding); .csv, .npz (the same names as
+                     arrays) or .npy (one structured array with those fields)
 """
 import argparse, json, os, sys, time
 
@@ -505,6 +506,12 @@ def write_answers(path, P, ans, np):
     if path.endswith(".npz"):
         with open(tmp, "wb") as f:
             np.savez(f, **cols)
+    elif path.endswith(".npy"):  # one structured array, a field per column
+        rec = np.zeros(n, dtype=[(k, v.dtype) for k, v in cols.items()])
+        for k, v in cols.items():
+            rec[k] = v
+        with open(tmp, "wb") as f:
+            np.save(f, rec)
     else:
         with open(tmp, "w") as f:
             f.write(",".join(cols) + "\n")

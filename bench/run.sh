@@ -6,9 +6,9 @@
 # beside Open3D, libigl and FCPW, and `raypick sdf` beside Open3D's signed distance
 # on the same grid; writes the report with bench/report.py.
 #
-#   bench/run.sh            full run (7-10 minutes on 2 cores before the point
-#                           queries, which add more: libigl's closest points alone
-#                           take about 20 s a round on the sphere; about 1.2 GB of scratch)
+#   bench/run.sh            full run (7-10 minutes on 2 cores, then about 10 more for
+#                           the point queries, whose slowest peers take seconds per
+#                           query; about 1.2 GB of scratch)
 #   bench/run.sh --quick    smaller scenes, fewer points and repeats, a 64^3 sdf grid
 #   bench/run.sh --no-embree
 #   bench/run.sh --no-peers    the point queries of raypick only
@@ -20,13 +20,15 @@
 # target/bench-peers-venv, for the point-query libraries: open3d-cpu, or open3d where
 # -cpu has no wheel for this Python, libigl, fcpw and numpy, each installed on its
 # own so one that does not install leaves only its own columns empty; kept apart from
-# the Embree venv so Open3D's dependencies and numpy pins cannot break embreex),
+# the Embree venv so Open3D's dependencies and numpy pins cannot break embreex; Open3D's
+# wheels also need Debian's libusb-1.0-0, installed with apt-get when the import fails
+# for it; the peers' error output goes to $BENCH_DATA/peers.log),
 # BENCH_OUT (the report, default BENCHMARKS.md at the repository root),
 # CARGO_TARGET_DIR, ROUNDS, REPEAT; for the point queries PT_N (points, default
-# 200000, quick 50000), PT_REPEAT (default REPEAT), PT_THREADS (threads for raypick
-# and the peers alike, default 2, the count the Embree rows use), PT_BUDGET (seconds
-# after which a slow peer stops repeating, default 60) and SDF_GRID (default 128,
-# quick 64).
+# 200000, quick 50000), PT_REPEAT (repeats of each query, raypick's and the peers',
+# default 3, quick 2), PT_THREADS (threads for raypick and the peers alike, default 2,
+# the count the Embree rows use), PT_BUDGET (seconds after which a slow peer stops
+# repeating, after at least one run; default 30) and SDF_GRID (default 128, quick 64).
 #
 # Point queries: bench/points_gen.py writes the points (N uniform in 1.5x the mesh's
 # bounding box, fixed seed, CSV `x,y,z`) for sphere7 and the soup; each round runs
@@ -86,7 +88,7 @@ else
   SPHERE_BIG=8; TERRAIN_N=708; SOUP_N=1000000; CAM=1024; NRAND=1000000; NSTREAM=10000000
   PT_N=${PT_N:-200000}; SDF_GRID=${SDF_GRID:-128}
 fi
-PT_REPEAT=${PT_REPEAT:-$REPEAT}; PT_THREADS=${PT_THREADS:-2}; PT_BUDGET=${PT_BUDGET:-60}
+PT_REPEAT=${PT_REPEAT:-$([ $QUICK = 1 ] && echo 2 || echo 3)}; PT_THREADS=${PT_THREADS:-2}; PT_BUDGET=${PT_BUDGET:-30}
 
 log() { echo "[bench $(date -u +%H:%M:%S)] $*" >&2; }
 need_time() {
