@@ -2,7 +2,7 @@
 
 usage: points_bench.py LIB MESH.obj POINTS QUERY [--repeat K] [--threads N]
                        [--budget S] [--nsamples M] [--igl-api aabb|function]
-                       [--igl-sign TYPE] [--save OUT.npy] [--answers OUT.(csv|npz)]
+                       [--igl-sign TYPE] [--save OUT.npy] [--answers OUT.(csv|npz|npy)]
                        [--no-cache]
 
 LIB     open3d   Open3D's o3d.t.geometry.RaycastingScene (open3d-cpu or open3d)
@@ -47,13 +47,14 @@ do not) and every RaycastingScene call gets nthreads=N as well. FCPW's batch que
 start one std::thread per online CPU (std::thread::hardware_concurrency(), no setting):
 with N below the CPUs this process may use, it is pinned to the first N of them
 (os.sched_setaffinity; `pinned` in the output), so its threads share N cores.
-query_cpu_s / query_s in the output shows the parallelism a library actually had.
+query_cpu_s / query_s in the output shows the parallelism a library actually had (with
+--threads 1 it was 1.0 for all three, with 2 about 1.9 on an idle 2-core machine).
 
 Loading is not timed. The mesh is read by a small numpy OBJ reader (vertices rounded to
 float32 as raypick stores them; every library gets those same coordinates, libigl as
 float64) and cached beside the file as MESH.obj.npz (`--no-cache` reads the OBJ text
-every time, as the timed whole-process sdf run does); a CSV points file is cached as
-POINTS.npy.
+every time; this reader takes seconds on a 1M-triangle OBJ, which is why it is kept
+out of every figure); a CSV points file is cached as POINTS.npy.
 
 Timing: the query is run K times (default 3) and the median is reported, with min and
 max; a library slow enough that the repeats pass --budget seconds (default 60) stops

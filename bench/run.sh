@@ -272,8 +272,11 @@ done
 # ---- point queries: raypick vs Open3D / libigl / FCPW, alternated ----------------
 if [ $POINTS = 1 ]; then
   RP_POINTS=0; RP_SDF=0
-  if "$R" bench --help 2>/dev/null | grep -q -- '--points'; then RP_POINTS=1
-  else log "this raypick's bench has no --points: raypick's point-query columns will be empty"; fi
+  bench_help=$("$R" bench --help 2>/dev/null || true)
+  case "$bench_help" in
+    *--points*) RP_POINTS=1 ;;
+    *) log "this raypick's bench has no --points: raypick's point-query columns will be empty" ;;
+  esac
   if "$R" sdf --help >/dev/null 2>&1; then RP_SDF=1
   else log "this raypick has no sdf command: raypick's sdf grid row will be empty"; fi
   # The queries each peer offers and is run for (points_bench.py says what it calls).
