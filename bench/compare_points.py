@@ -12,11 +12,11 @@ Not run by CI (it needs the peer library; bench/run.sh sets up a venv that has t
       target/bench-data/sphere7.obj target/bench-data/pts_sphere7_200000.csv
 
 raypick's side runs
-  raypick nearest MESH --points POINTS --fields point,distance,position,signed_distance,inside -o OUT.csv
-(with --threads N -q), whose CSV has the columns point, distance, position_x,
+  raypick nearest MESH --points POINTS --fields index,distance,position,signed_distance,inside -o OUT.csv
+(with --threads N -q), whose CSV has the columns index, distance, position_x,
 position_y, position_z, signed_distance, inside (true/false); --raypick-csv reads such
 a file instead of running raypick. BIN defaults to target/tuned/raypick, then
-target/release/raypick, then `raypick` on PATH. The `point` column, when present, is
+target/release/raypick, then `raypick` on PATH. The `index` column, when present, is
 the 0-based input index and places each row; without it rows are taken in input order.
 Every point must have exactly one row; an empty cell is a missing answer and counts as
 a disagreement.
@@ -61,7 +61,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, HERE)
 import points_bench as pb  # noqa: E402
 
-FIELDS = "point,distance,position,signed_distance,inside"
+FIELDS = "index,distance,position,signed_distance,inside"
 COLUMNS = ["distance", "position_x", "position_y", "position_z", "signed_distance", "inside"]
 
 
@@ -163,7 +163,7 @@ def read_raypick_csv(path, n, np):
             if len(row) != len(header):
                 fail_input(f"{path}:{line_no}: {len(row)} cells, the header has {len(header)}")
             try:
-                i = int(row[col["point"]]) if "point" in col else row_no
+                i = int(row[col["index"]]) if "index" in col else row_no
                 if not 0 <= i < n:
                     fail_input(f"{path}:{line_no}: point {i} is not one of the {n} input points")
                 if seen[i]:

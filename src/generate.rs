@@ -217,6 +217,21 @@ pub fn random_rays(bounds: &Bounds, n: usize, seed: u64) -> Vec<Ray> {
         .collect()
 }
 
+/// `n` points uniform in `bounds` grown `scale` times about its centre (seeded):
+/// the points of the point-query benchmark.
+pub fn random_points(bounds: &Bounds, scale: f64, n: usize, seed: u64) -> Vec<glam::DVec3> {
+    let (lo, hi) = (bounds.min.as_dvec3(), bounds.max.as_dvec3());
+    let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5 * scale);
+    let mut rng = SplitMix64::new(seed);
+    (0..n)
+        .map(|_| {
+            let mut unit = || 2.0 * rng.f64() - 1.0;
+            let (x, y, z) = (unit(), unit(), unit());
+            centre + half * glam::DVec3::new(x, y, z)
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -239,19 +254,4 @@ mod tests {
             assert!((b - a).cross(c - a).dot(a + b + c) > 0.0);
         }
     }
-}
-
-/// `n` points uniform in `bounds` grown `scale` times about its centre (seeded):
-/// the points of the point-query benchmark.
-pub fn random_points(bounds: &Bounds, scale: f64, n: usize, seed: u64) -> Vec<glam::DVec3> {
-    let (lo, hi) = (bounds.min.as_dvec3(), bounds.max.as_dvec3());
-    let (centre, half) = ((lo + hi) * 0.5, (hi - lo) * 0.5 * scale);
-    let mut rng = SplitMix64::new(seed);
-    (0..n)
-        .map(|_| {
-            let mut unit = || 2.0 * rng.f64() - 1.0;
-            let (x, y, z) = (unit(), unit(), unit());
-            centre + half * glam::DVec3::new(x, y, z)
-        })
-        .collect()
 }

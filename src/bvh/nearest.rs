@@ -69,6 +69,7 @@ fn maxps(a: f32, b: f32) -> f32 {
 /// of its coordinates: each gap is shrunk by it, so it never exceeds the exact
 /// gap from the exact point, and [`SHRINK`] covers the arithmetic after it.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane loops, written for the vectoriser
 fn lower_bounds(node: &WideNode, q: &Query) -> [f32; 8] {
     let (p, pad) = (q.p, q.pad);
     let mut out = [0f32; 8];

@@ -16,19 +16,25 @@
 //! With `β = ∞` every triangle is summed exactly. Triangles of mirrored glTF
 //! instances count with their front side (the orientation `surface` reports).
 
+use super::dispatch::Walk;
+use super::node::ChildTest;
 use super::tree::Bvh;
 use crate::proximity::solid_angle;
 use glam::DVec3;
 
-/// The moments of one child slot's triangles (see the module doc), in f32.
+/// The moments of a node's eight child slots (see the module doc), one lane per
+/// slot: centres in f64 (so `c - q` is exact to f64 however far from the origin
+/// the mesh lies), the rest in f32. Empty slots are zero.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-struct Slot {
-    center: [f32; 3],
-    radius: f32,
-    n: [f32; 3],
-    m: [[f32; 3]; 3],
-    /// `t[i]` is the symmetric `T_i·` as xx, xy, xz, yy, yz, zz.
-    t: [[f32; 6]; 3],
+#[repr(C, align(64))]
+struct NodeMoments {
+    center: [[f64; 8]; 3],
+    radius2: [f32; 8],
+    n: [[f32; 8]; 3],
+    /// `m[3 i + j]`.
+    m: [[f32; 8]; 9],
+    /// `t[6 i + s]`, `s` the symmetric pair xx, xy, xz, yy, yz, zz.
+    t: [[f32; 8]; 18],
 }
 
 /// The same moments in f64 while they are built, with the slot's area.
@@ -117,7 +123,9 @@ impl Sums {
         s
     }
 
-    fn stored(&self, lo: DVec3, hi: DVec3) -> Slot {
+    /// Stores these moments in `slot` of `node`, with the radius of the ball
+    /// about the centre that holds the slot's box `lo..hi`.
+    fn store(&self, node: &mut NodeMoments, slot: usize, lo: DVec3, hi: DVec3) {
         let c = self.center;
         // The farthest corner of the box from the centre.
         let far = DVec3::new(
@@ -125,22 +133,25 @@ impl Sums {
             (c.y - lo.y).abs().max((hi.y - c.y).abs()),
             (c.z - lo.z).abs().max((hi.z - c.z).abs()),
         );
-        let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
-        Slot {
-            center: f(c),
-            // Rounded up so the ball still holds the box.
-            radius: (far.length() * (1.0 + 1e-6)) as f32,
-            n: f(self.n),
-            m: self.m.map(f),
-            t: self.t.map(|row| row.map(|x| x as f32)),
+        for a in 0..3 {
+            node.center[a][slot] = c[a];
+            node.n[a][slot] = self.n[a] as f32;
+            for j in 0..3 {
+                node.m[3 * a + j][slot] = self.m[a][j] as f32;
+            }
+            for s in 0..6 {
+                node.t[6 * a + s][slot] = self.t[a][s] as f32;
+            }
         }
+        // Rounded up so the ball still holds the box.
+        node.radius2[slot] = (far.length_squared() * (1.0 + 1e-6)) as f32;
     }
 }
 
 /// The winding-number moments of a tree: one [`Slot`] per child slot per node,
 /// and per leaf block which lanes are mirrored.
 pub struct Moments {
-    slots: Vec<[Slot; 8]>,
+    slots: Vec<NodeMoments>,
     /// Bit i of block b: lane i's triangle counts with B and C swapped.
     flips: Vec<u8>,
 }
@@ -151,7 +162,7 @@ impl Moments {
     /// tree's triangles.
     pub fn new(bvh: &Bvh, mirrored: impl Fn(u32) -> bool) -> Moments {
         let mut moments = Moments {
-            slots: vec![[Slot::default(); 8]; bvh.nodes.len()],
+            slots: vec![NodeMoments::default(); bvh.nodes.len()],
             flips: vec![0; bvh.blocks.len()],
         };
         for node in &bvh.nodes {
@@ -196,7 +207,7 @@ impl Moments {
                 node.planes[3][slot] as f64,
                 node.planes[5][slot] as f64,
             );
-            self.slots[index][slot] = sums.stored(lo, hi);
+            sums.store(&mut self.slots[index], slot, lo, hi);
             parts.push(sums);
         }
         Sums::combine(&parts)
@@ -220,6 +231,17 @@ impl Moments {
         if bvh.nodes.is_empty() {
             return 0.0;
         }
+        bvh.dispatch(Winding {
+            moments: self,
+            bvh,
+            q,
+            beta,
+            stack,
+        })
+    }
+
+    #[inline(always)]
+    fn walk(&self, bvh: &Bvh, q: DVec3, beta: f64, stack: &mut Vec<u32>) -> f64 {
         let beta2 = beta * beta;
         let mut far = 0.0f64;
         let mut near = 0.0f64;
@@ -227,23 +249,32 @@ impl Moments {
         stack.push(0);
         while let Some(index) = stack.pop() {
             let node = &bvh.nodes[index as usize];
-            let slots = &self.slots[index as usize];
-            for (slot, s) in slots.iter().enumerate() {
+            let moments = &self.slots[index as usize];
+            let is_far = far_slots(moments, q, beta2);
+            let far_mask = is_far
+                .iter()
+                .enumerate()
+                .fold(0u8, |m, (l, f)| m | ((*f as u8) << l))
+                & node.valid;
+            let terms = if far_mask != 0 {
+                expansion8(moments, q)
+            } else {
+                [0.0; 8]
+            };
+            let mut here = 0.0;
+            for slot in 0..8 {
                 if node.valid >> slot & 1 == 0 {
                     continue;
                 }
-                let c = DVec3::new(s.center[0] as f64, s.center[1] as f64, s.center[2] as f64);
-                let r = c - q;
-                let d2 = r.length_squared();
-                let radius = s.radius as f64;
-                if d2 > beta2 * radius * radius {
-                    far += expansion(s, r, d2);
+                if is_far[slot] {
+                    here += terms[slot];
                 } else if node.inner >> slot & 1 == 1 {
                     stack.push(node.child[slot]);
                 } else {
                     near += self.leaf(bvh, q, node.child[slot], node.count[slot] as u32);
                 }
             }
+            far += here;
         }
         far / (4.0 * std::f64::consts::PI) + near
     }
@@ -265,46 +296,115 @@ impl Moments {
     }
 }
 
-/// `4π` times the slot's winding number at `q`, from its expansion about its
-/// centre; `r = c - q`, `d2 = |r|²`.
-#[inline]
-fn expansion(s: &Slot, r: DVec3, d2: f64) -> f64 {
-    let d = d2.sqrt();
-    let inv3 = 1.0 / (d2 * d);
-    let inv5 = inv3 / d2;
-    let inv7 = inv5 / d2;
-    let n = DVec3::new(s.n[0] as f64, s.n[1] as f64, s.n[2] as f64);
-    // Order 0: the dipole N·r/|r|³.
-    let mut w = n.dot(r) * inv3;
-    // Order 1: Σ M_ij (δ_ij/|r|³ - 3 r_i r_j/|r|⁵).
-    let mut trace = 0.0;
-    let mut rmr = 0.0;
-    for i in 0..3 {
-        trace += s.m[i][i] as f64;
-        for j in 0..3 {
-            rmr += r[i] * s.m[i][j] as f64 * r[j];
-        }
+/// One winding-number evaluation as a walk, compiled for the child-test path's
+/// instruction set (the expansion's lane loops then use the widest vectors).
+struct Winding<'a> {
+    moments: &'a Moments,
+    bvh: &'a Bvh,
+    q: DVec3,
+    beta: f64,
+    stack: &'a mut Vec<u32>,
+}
+
+impl Walk for Winding<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    unsafe fn walk<T: ChildTest>(self) -> f64 {
+        self.moments.walk(self.bvh, self.q, self.beta, self.stack)
     }
-    w += trace * inv3 - 3.0 * inv5 * rmr;
-    // Order 2: ½ Σ T_ijk (-3 (δ_ij r_k + δ_ik r_j + δ_jk r_i)/|r|⁵ + 15 r_i r_j r_k/|r|⁷).
-    let mut diag = 0.0; // Σ_i Σ_k T_iik r_k (= Σ_i Σ_j T_iji r_j)
-    let mut traces = 0.0; // Σ_i r_i Σ_j T_ijj
-    let mut cubic = 0.0; // Σ_i r_i rᵀ T_i r
+}
+
+type Lanes = [f32; 8];
+
+#[inline(always)]
+fn lanes(f: impl FnMut(usize) -> f32) -> Lanes {
+    std::array::from_fn(f)
+}
+
+/// For each of a node's slots, `4π` times its winding number at `q` from its
+/// expansion about its centre (it counts where [`far_slots`] says so). As loops over the eight lanes that
+/// the compiler vectorises: `r = c - q` and `1/|r|` in f64 (exact however far
+/// from the origin the mesh lies), the terms in f32 (their relative rounding,
+/// about 1e-7, is far below the expansion's own error). Each order's moments are
+/// multiplied by `1/|r|²` step by step and the unit vector `r/|r|` carries the
+/// direction, so no intermediate overflows for tiny or huge meshes.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane loops, written for the vectoriser
+fn expansion8(s: &NodeMoments, q: DVec3) -> [f64; 8] {
+    let (r, d2) = offsets(s, q);
+    let inv64: [f64; 8] = std::array::from_fn(|l| 1.0 / d2[l].sqrt());
+    let inv = lanes(|l| inv64[l] as f32);
+    let inv2 = lanes(|l| (inv64[l] * inv64[l]) as f32);
+    let u = [
+        lanes(|l| (r[0][l] * inv64[l]) as f32),
+        lanes(|l| (r[1][l] * inv64[l]) as f32),
+        lanes(|l| (r[2][l] * inv64[l]) as f32),
+    ];
+    // Order 0: the dipole N·u/|r|².
+    let dipole =
+        lanes(|l| (s.n[0][l] * u[0][l] + s.n[1][l] * u[1][l] + s.n[2][l] * u[2][l]) * inv2[l]);
+    // Order 1: (tr M - 3 uᵀMu)/|r|³.
+    let mut trace = [0f32; 8];
+    let mut umu = [0f32; 8];
     for i in 0..3 {
-        let t = |j: usize, k: usize| s.t[i][SYM[j][k]] as f64;
-        for k in 0..3 {
-            diag += t(i, k) * r[k];
+        for l in 0..8 {
+            trace[l] += s.m[3 * i + i][l];
         }
-        traces += r[i] * (t(0, 0) + t(1, 1) + t(2, 2));
-        let mut rtr = 0.0;
         for j in 0..3 {
-            for k in 0..3 {
-                rtr += r[j] * t(j, k) * r[k];
+            let mij = &s.m[3 * i + j];
+            for l in 0..8 {
+                umu[l] += u[i][l] * mij[l] * u[j][l];
             }
         }
-        cubic += r[i] * rtr;
     }
-    w + 0.5 * (-3.0 * inv5 * (2.0 * diag + traces) + 15.0 * inv7 * cubic)
+    let first = lanes(|l| (trace[l] - 3.0 * umu[l]) * inv2[l] * inv[l]);
+    // Order 2: ½(-3(2 Σ T_iik u_k + Σ u_i tr T_i) + 15 Σ u_i uᵀT_i u)/|r|⁴.
+    let mut diag = [0f32; 8];
+    let mut traces = [0f32; 8];
+    let mut cubic = [0f32; 8];
+    for i in 0..3 {
+        let t = |j: usize, k: usize| &s.t[6 * i + SYM[j][k]];
+        for k in 0..3 {
+            let tik = t(i, k);
+            for l in 0..8 {
+                diag[l] += tik[l] * u[k][l];
+            }
+        }
+        let (txx, tyy, tzz) = (t(0, 0), t(1, 1), t(2, 2));
+        let (txy, txz, tyz) = (t(0, 1), t(0, 2), t(1, 2));
+        for l in 0..8 {
+            let (x, y, z) = (u[0][l], u[1][l], u[2][l]);
+            traces[l] += u[i][l] * (txx[l] + tyy[l] + tzz[l]);
+            let utu = txx[l] * x * x
+                + tyy[l] * y * y
+                + tzz[l] * z * z
+                + 2.0 * (txy[l] * x * y + txz[l] * x * z + tyz[l] * y * z);
+            cubic[l] += u[i][l] * utu;
+        }
+    }
+    let second =
+        lanes(|l| 0.5 * (-3.0 * (2.0 * diag[l] + traces[l]) + 15.0 * cubic[l]) * inv2[l] * inv2[l]);
+    std::array::from_fn(|l| (dipole[l] + first[l] + second[l]) as f64)
+}
+
+/// `c - q` for each slot's centre `c`, and its squared length, in f64.
+#[inline(always)]
+fn offsets(s: &NodeMoments, q: DVec3) -> ([[f64; 8]; 3], [f64; 8]) {
+    let r: [[f64; 8]; 3] = [
+        std::array::from_fn(|l| s.center[0][l] - q.x),
+        std::array::from_fn(|l| s.center[1][l] - q.y),
+        std::array::from_fn(|l| s.center[2][l] - q.z),
+    ];
+    let d2 = std::array::from_fn(|l| r[0][l] * r[0][l] + r[1][l] * r[1][l] + r[2][l] * r[2][l]);
+    (r, d2)
+}
+
+/// Whether `q` lies beyond `β` times each slot's radius (`beta2` = β²).
+#[inline(always)]
+fn far_slots(s: &NodeMoments, q: DVec3, beta2: f64) -> [bool; 8] {
+    let (_, d2) = offsets(s, q);
+    std::array::from_fn(|l| d2[l] > beta2 * s.radius2[l] as f64)
 }
 
 #[cfg(test)]
@@ -326,7 +426,8 @@ mod tests {
     fn expansion_error_falls_fast_with_distance() {
         let tris = patch();
         let s = Sums::of_triangles(&tris);
-        let slot = s.stored(DVec3::splat(-1.0), DVec3::splat(1.0));
+        let mut node = NodeMoments::default();
+        s.store(&mut node, 0, DVec3::splat(-1.0), DVec3::splat(1.0));
         let mut last = f64::INFINITY;
         for dist in [2.0, 4.0, 8.0] {
             let q = s.center + DVec3::new(0.3, -0.5, 0.8).normalize() * dist;
@@ -334,8 +435,8 @@ mod tests {
                 .iter()
                 .map(|(t, _)| solid_angle::winding(q, t[0], t[1], t[2]))
                 .sum();
-            let approx = expansion(&slot, s.center - q, (s.center - q).length_squared())
-                / (4.0 * std::f64::consts::PI);
+            let terms = expansion8(&node, q);
+            let approx = terms[0] / (4.0 * std::f64::consts::PI);
             let err = (exact - approx).abs();
             // Second order: the error falls with the fifth power of the distance
             // (a factor of 32 per doubling; at least 20 here).

@@ -123,47 +123,162 @@ pub fn closest4(p: DVec3, v: &[[[f32; 4]; 3]; 3]) -> Closest4 {
 /// plane f32 cannot resolve) the bound is 0 and the exact test decides.
 #[inline(always)]
 pub fn lower_bounds4(p: [f32; 3], v: &[[[f32; 4]; 3]; 3]) -> [f32; 4] {
-    const EPS: f32 = f32::EPSILON * 0.5;
-    let mut out = [0f32; 4];
-    for (l, o) in out.iter_mut().enumerate() {
-        let a = [v[0][0][l], v[0][1][l], v[0][2][l]];
-        let b = [v[1][0][l], v[1][1][l], v[1][2][l]];
-        let c = [v[2][0][l], v[2][1][l], v[2][2][l]];
-        let sub = |x: [f32; 3], y: [f32; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
-        let dot = |x: [f32; 3], y: [f32; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
-        let (ab, ac, bc, ap, bp) = (sub(b, a), sub(c, a), sub(c, b), sub(p, a), sub(p, b));
-        let (d00, d01, d11) = (dot(ab, ab), dot(ab, ac), dot(ac, ac));
-        let (d20, d21, dbc, dbp) = (dot(ap, ab), dot(ap, ac), dot(bc, bc), dot(bp, bc));
-        let den = d00 * d11 - d01 * d01;
-        let sn = d11 * d20 - d01 * d21;
-        let tn = d00 * d21 - d01 * d20;
-        let ap2 = dot(ap, ap);
-        let shortest = d00.min(d11).min(dbc);
-        // |ap| / shortest edge, squared, bounded so the tolerance stays finite.
-        let reach = (ap2 / shortest).min(1e30);
-        let tol = 64.0 * EPS * d00 * d11 * (reach.sqrt() + 1.0);
-        let sound = den > 1e-4 * d00 * d11;
-        let outside = sn < -tol || tn < -tol || sn + tn > den + tol;
-        let edge = |o: [f32; 3], e: [f32; 3], num: f32, len2: f32| {
-            let t = num / len2;
-            let t = if t > 0.0 { t } else { 0.0 };
-            let t = if t < 1.0 { t } else { 1.0 };
-            let r = [o[0] - t * e[0], o[1] - t * e[1], o[2] - t * e[2]];
-            dot(r, r)
-        };
-        let near = edge(ap, ab, d20, d00)
-            .min(edge(ap, ac, d21, d11))
-            .min(edge(bp, bc, dbp, dbc));
-        let big = |x: [f32; 3]| x[0].abs().max(x[1].abs()).max(x[2].abs());
-        let margin = 64.0 * EPS * (big(p) + big(a).max(big(b)).max(big(c)));
-        let d = near.sqrt() - margin;
-        *o = if sound && outside && d > 0.0 {
-            d * d * (1.0 - 8.0 * EPS)
-        } else {
-            0.0
-        };
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of the x86-64 baseline.
+    unsafe {
+        sse::lower_bounds4(p, v)
     }
-    out
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        std::array::from_fn(|l| lower_bound(p, v, l))
+    }
+}
+
+/// Rounding unit of f32.
+const EPS: f32 = f32::EPSILON * 0.5;
+
+/// [`lower_bounds4`] for one lane, the portable version of its SSE code.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+fn lower_bound(p: [f32; 3], v: &[[[f32; 4]; 3]; 3], l: usize) -> f32 {
+    let a = [v[0][0][l], v[0][1][l], v[0][2][l]];
+    let b = [v[1][0][l], v[1][1][l], v[1][2][l]];
+    let c = [v[2][0][l], v[2][1][l], v[2][2][l]];
+    let sub = |x: [f32; 3], y: [f32; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+    let dot = |x: [f32; 3], y: [f32; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let (ab, ac, bc, ap, bp) = (sub(b, a), sub(c, a), sub(c, b), sub(p, a), sub(p, b));
+    let (d00, d01, d11) = (dot(ab, ab), dot(ab, ac), dot(ac, ac));
+    let (d20, d21, dbc, dbp) = (dot(ap, ab), dot(ap, ac), dot(bc, bc), dot(bp, bc));
+    let den = d00 * d11 - d01 * d01;
+    let sn = d11 * d20 - d01 * d21;
+    let tn = d00 * d21 - d01 * d20;
+    let shortest = d00.min(d11).min(dbc);
+    // |ap| / shortest edge, squared, bounded so the tolerance stays finite.
+    let reach = (dot(ap, ap) / shortest).min(1e30);
+    let tol = 64.0 * EPS * d00 * d11 * (reach.sqrt() + 1.0);
+    let sound = den > 1e-4 * d00 * d11;
+    let outside = sn < -tol || tn < -tol || sn + tn > den + tol;
+    let edge = |o: [f32; 3], e: [f32; 3], num: f32, len2: f32| {
+        let t = num / len2;
+        let t = if t > 0.0 { t } else { 0.0 };
+        let t = if t < 1.0 { t } else { 1.0 };
+        let r = [o[0] - t * e[0], o[1] - t * e[1], o[2] - t * e[2]];
+        dot(r, r)
+    };
+    let near = edge(ap, ab, d20, d00)
+        .min(edge(ap, ac, d21, d11))
+        .min(edge(bp, bc, dbp, dbc));
+    let big = |x: [f32; 3]| x[0].abs().max(x[1].abs()).max(x[2].abs());
+    let margin = 64.0 * EPS * (big(p) + big(a).max(big(b)).max(big(c)));
+    let d = near.sqrt() - margin;
+    if sound && outside && d > 0.0 {
+        d * d * (1.0 - 8.0 * EPS)
+    } else {
+        0.0
+    }
+}
+
+/// The SSE2 version of [`lower_bound`], four lanes at once.
+#[cfg(target_arch = "x86_64")]
+mod sse {
+    use super::EPS;
+    use std::arch::x86_64::*;
+
+    type V = [__m128; 3];
+
+    #[inline(always)]
+    unsafe fn sub(x: &V, y: &V) -> V {
+        unsafe {
+            [
+                _mm_sub_ps(x[0], y[0]),
+                _mm_sub_ps(x[1], y[1]),
+                _mm_sub_ps(x[2], y[2]),
+            ]
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn dot(x: &V, y: &V) -> __m128 {
+        unsafe {
+            _mm_add_ps(
+                _mm_add_ps(_mm_mul_ps(x[0], y[0]), _mm_mul_ps(x[1], y[1])),
+                _mm_mul_ps(x[2], y[2]),
+            )
+        }
+    }
+
+    /// `|o - clamp(num / len2, 0, 1)·e|²`; a NaN quotient clamps to 0.
+    #[inline(always)]
+    unsafe fn edge(o: &V, e: &V, num: __m128, len2: __m128) -> __m128 {
+        unsafe {
+            // maxps gives its second operand when the first is NaN.
+            let t = _mm_max_ps(_mm_div_ps(num, len2), _mm_setzero_ps());
+            let t = _mm_min_ps(t, _mm_set1_ps(1.0));
+            let r = [
+                _mm_sub_ps(o[0], _mm_mul_ps(t, e[0])),
+                _mm_sub_ps(o[1], _mm_mul_ps(t, e[1])),
+                _mm_sub_ps(o[2], _mm_mul_ps(t, e[2])),
+            ];
+            dot(&r, &r)
+        }
+    }
+
+    #[inline(always)]
+    unsafe fn big(x: &V) -> __m128 {
+        unsafe {
+            let abs = |v| _mm_andnot_ps(_mm_set1_ps(-0.0), v);
+            _mm_max_ps(_mm_max_ps(abs(x[0]), abs(x[1])), abs(x[2]))
+        }
+    }
+
+    /// # Safety
+    /// Needs SSE2 only, which every x86-64 CPU has.
+    #[inline(always)]
+    pub(super) unsafe fn lower_bounds4(p: [f32; 3], v: &[[[f32; 4]; 3]; 3]) -> [f32; 4] {
+        unsafe {
+            let ld = |x: &[f32; 4]| _mm_loadu_ps(x.as_ptr());
+            let a = [ld(&v[0][0]), ld(&v[0][1]), ld(&v[0][2])];
+            let b = [ld(&v[1][0]), ld(&v[1][1]), ld(&v[1][2])];
+            let c = [ld(&v[2][0]), ld(&v[2][1]), ld(&v[2][2])];
+            let q = [_mm_set1_ps(p[0]), _mm_set1_ps(p[1]), _mm_set1_ps(p[2])];
+            let (ab, ac, bc) = (sub(&b, &a), sub(&c, &a), sub(&c, &b));
+            let (ap, bp) = (sub(&q, &a), sub(&q, &b));
+            let (d00, d01, d11) = (dot(&ab, &ab), dot(&ab, &ac), dot(&ac, &ac));
+            let (d20, d21) = (dot(&ap, &ab), dot(&ap, &ac));
+            let (dbc, dbp) = (dot(&bc, &bc), dot(&bp, &bc));
+            let near = _mm_min_ps(
+                _mm_min_ps(edge(&ap, &ab, d20, d00), edge(&ap, &ac, d21, d11)),
+                edge(&bp, &bc, dbp, dbc),
+            );
+            let g = _mm_mul_ps(d00, d11);
+            let den = _mm_sub_ps(g, _mm_mul_ps(d01, d01));
+            let sn = _mm_sub_ps(_mm_mul_ps(d11, d20), _mm_mul_ps(d01, d21));
+            let tn = _mm_sub_ps(_mm_mul_ps(d00, d21), _mm_mul_ps(d01, d20));
+            let shortest = _mm_min_ps(_mm_min_ps(d00, d11), dbc);
+            // minps gives its second operand when the first is NaN.
+            let reach = _mm_min_ps(_mm_div_ps(dot(&ap, &ap), shortest), _mm_set1_ps(1e30));
+            let tol = _mm_mul_ps(
+                _mm_mul_ps(_mm_set1_ps(64.0 * EPS), g),
+                _mm_add_ps(_mm_sqrt_ps(reach), _mm_set1_ps(1.0)),
+            );
+            let sound = _mm_cmpgt_ps(den, _mm_mul_ps(_mm_set1_ps(1e-4), g));
+            let ntol = _mm_sub_ps(_mm_setzero_ps(), tol);
+            let outside = _mm_or_ps(
+                _mm_or_ps(_mm_cmplt_ps(sn, ntol), _mm_cmplt_ps(tn, ntol)),
+                _mm_cmpgt_ps(_mm_add_ps(sn, tn), _mm_add_ps(den, tol)),
+            );
+            let largest = _mm_max_ps(_mm_max_ps(big(&a), big(&b)), big(&c));
+            let margin = _mm_mul_ps(_mm_set1_ps(64.0 * EPS), _mm_add_ps(big(&q), largest));
+            let d = _mm_sub_ps(_mm_sqrt_ps(near), margin);
+            let ok = _mm_and_ps(
+                _mm_and_ps(sound, outside),
+                _mm_cmpgt_ps(d, _mm_setzero_ps()),
+            );
+            let bound = _mm_mul_ps(_mm_mul_ps(d, d), _mm_set1_ps(1.0 - 8.0 * EPS));
+            let mut out = [0f32; 4];
+            _mm_storeu_ps(out.as_mut_ptr(), _mm_and_ps(ok, bound));
+            out
+        }
+    }
 }
 
 /// The closest point of one triangle: squared distance and barycentrics `(u, v)`.
