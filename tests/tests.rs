@@ -23,6 +23,9 @@
 //! * [`pick`]: `pick` equals `render`'s pixels.
 //! * [`points`]: closest points, winding numbers and inside/outside through the
 //!   library, against brute force and independent sums.
+//! * [`nearest`]: `nearest`, `sdf` and the point queries of `bench` as processes:
+//!   hand-computed and brute-force answers, point formats, largest distances, bad
+//!   points, fields and signs, threads, grids read back from `.npy` and raw files.
 //! * [`gltf`]: glTF loading against an independent reading of the files; the
 //!   opt-in sweep of the shared assets (`RAYPICK_SHARED_ASSETS`, run with
 //!   `--ignored`).
@@ -56,6 +59,8 @@ mod gltf_invalid;
 mod kernels;
 #[path = "tests/meshes_ply_stl.rs"]
 mod meshes_ply_stl;
+#[path = "tests/nearest.rs"]
+mod nearest;
 #[path = "tests/pick.rs"]
 mod pick;
 #[path = "tests/points.rs"]
