@@ -63,3 +63,7 @@ pub use ray::Ray;
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
+
+#[cfg(doctest)]
+#[doc = include_str!("../docs/points.md")]
+struct PointsDoctests;

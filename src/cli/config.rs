@@ -565,15 +565,32 @@ fn sdf(a: args::SdfArgs) -> Result<Sdf, Error> {
         (None, None) => GridBox::Margin(0.1),
     };
     // Every output path is judged before any work starts.
-    for path in [
-        Some(&a.output),
-        a.occupancy.as_ref(),
-        a.closest_triangle.as_ref(),
-    ]
-    .into_iter()
-    .flatten()
-    {
-        GridFormat::from_path(path)?;
+    let outputs = [
+        ("-o", Some(&a.output)),
+        ("--occupancy", a.occupancy.as_ref()),
+        ("--closest-triangle", a.closest_triangle.as_ref()),
+    ];
+    let outputs: Vec<(&str, &PathBuf)> = outputs
+        .into_iter()
+        .filter_map(|(flag, p)| p.map(|p| (flag, p)))
+        .collect();
+    for (k, (flag, path)) in outputs.iter().enumerate() {
+        GridFormat::from_path(path).map_err(|e| match e {
+            Error::Usage(m) if *flag != "-o" => {
+                Error::usage(m.replacen("-o ", &format!("{flag} "), 1))
+            }
+            e => e,
+        })?;
+        if let Some((other, _)) = outputs[..k].iter().find(|(_, p)| p == path) {
+            let what = if path.as_os_str() == "-" {
+                "stdout".to_string()
+            } else {
+                path.display().to_string()
+            };
+            return Err(Error::usage(format!(
+                "{other} and {flag} both write to {what}: each array needs a file of its own"
+            )));
+        }
     }
     if a.occupancy.is_some() && sign == Sign::None {
         return Err(Error::usage(

@@ -123,7 +123,7 @@ pub fn stream_records(
     let (counts, timings) = outcome?;
     out.finish()?;
     if records.stats || common.verbose {
-        print_stats(engine.times(), timings, &counts, started);
+        print_stats(engine.times(), timings, &counts, started, "rays");
     }
     Ok(())
 }

@@ -96,9 +96,16 @@ fn load_scene(
     Ok((scene, t.elapsed().as_secs_f64()))
 }
 
-/// Prints the `--stats` line of a streamed run on stderr.
-fn print_stats(engine: EngineTimes, stream: Timings, counts: &Counts, started: Instant) {
-    let line = serde_json::json!({
+/// Prints the `--stats` line of a streamed run on stderr; `items` names what was
+/// streamed (`rays`, `points`).
+fn print_stats(
+    engine: EngineTimes,
+    stream: Timings,
+    counts: &Counts,
+    started: Instant,
+    items: &str,
+) {
+    let mut line = serde_json::json!({
         "load_s": engine.load,
         "build_s": engine.build,
         "read_s": stream.read,
@@ -110,6 +117,11 @@ fn print_stats(engine: EngineTimes, stream: Timings, counts: &Counts, started: I
         "errors": counts.errors,
         "threads": rayon::current_num_threads(),
     });
+    if items != "rays" {
+        let n = line["rays"].take();
+        line.as_object_mut().expect("an object").remove("rays");
+        line[items] = n;
+    }
     note!("{line}");
 }
 

@@ -63,7 +63,7 @@ pub fn run(c: &Nearest, common: &Common) -> Result<(), Error> {
     let (counts, timings) = outcome?;
     out.finish()?;
     if c.stats || common.verbose {
-        print_stats(engine.times(), timings, &counts, started);
+        print_stats(engine.times(), timings, &counts, started, "points");
     }
     Ok(())
 }
@@ -77,7 +77,8 @@ fn query_for(schema: &Schema, c: &Nearest) -> PointQuery {
         )
     });
     PointQuery {
-        nearest: needs_nearest,
+        // Dropping misses needs to know which points have no closest point.
+        nearest: needs_nearest || c.misses == raypick::stream::Misses::Drop,
         winding_number: schema.has(Field::WindingNumber),
         inside: c.sign != Sign::None
             && (schema.has(Field::Inside) || schema.has(Field::SignedDistance)),

@@ -6,7 +6,7 @@
 //! or attribute is empty. `--on-error record` adds a last `error` column, empty on
 //! good rows. Text cells are quoted when they need to be (RFC 4180).
 
-use super::{Field, Format, PointValues, Record, Schema, push_f32, push_int};
+use super::{Field, Format, PointValues, Record, Schema, push_f32, push_f64, push_int};
 use crate::scene::{NONE, Scene};
 use crate::surface::SurfaceHit;
 
@@ -154,7 +154,14 @@ impl Format for Csv<'_> {
                     None => out.push(b','),
                 },
                 Field::Point => match input.point {
-                    Some(p) => push_floats(out, &p.as_vec3().to_array()),
+                    Some(p) => {
+                        for (k, x) in p.to_array().into_iter().enumerate() {
+                            if k > 0 {
+                                out.push(b',');
+                            }
+                            push_f64(out, x, false);
+                        }
+                    }
                     None => out.extend_from_slice(b",,"),
                 },
                 Field::Hit => match record.hit() {

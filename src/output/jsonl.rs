@@ -31,7 +31,7 @@
 //! JSON output is the same records as one array, one record per line:
 //! `[\n{...},\n{...}\n]`.
 
-use super::{Field, Format, Record, Schema, push_f32, push_int};
+use super::{Field, Format, Record, Schema, push_f32, push_f64, push_int};
 use crate::scene::{NONE, Scene};
 use crate::surface::SurfaceHit;
 use glam::Vec3;
@@ -208,7 +208,11 @@ impl Format for Jsonl<'_> {
                 Field::Point => match input.point {
                     Some(p) => {
                         o.key(key);
-                        push_v3(o.out, p.as_vec3());
+                        for (k, x) in p.to_array().into_iter().enumerate() {
+                            o.out.push(if k == 0 { b'[' } else { b',' });
+                            push_f64(o.out, x, true);
+                        }
+                        o.out.push(b']');
                     }
                     None if !error => o.null(key),
                     None => {}

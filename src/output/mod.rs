@@ -521,6 +521,18 @@ pub fn push_f32(out: &mut Vec<u8>, x: f32, json: bool) {
     }
 }
 
+/// Appends the shortest round-trip form of the 64-bit `x` (query points, which are
+/// read and echoed in full precision); non-finite values as `push_f32` does.
+pub fn push_f64(out: &mut Vec<u8>, x: f64, json: bool) {
+    if x.is_finite() {
+        let mut ryu = ryu::Buffer::new();
+        let text = ryu.format_finite(x).as_bytes();
+        out.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
+    } else {
+        push_f32(out, x as f32, json);
+    }
+}
+
 /// Appends `x` in decimal.
 pub fn push_int(out: &mut Vec<u8>, x: impl Into<u64>) {
     let mut x: u64 = x.into();

@@ -1238,7 +1238,34 @@ fn sdf_refuses_bad_boxes_and_outputs_before_any_work() {
         "--occupancy",
         s(&png),
     ]);
-    assert!(err.contains(s(&png)), "{err}");
+    assert!(
+        err.contains(s(&png)) && err.contains("--occupancy"),
+        "{err}"
+    );
+    // Two arrays never share a file or stdout.
+    let err = fails(&[
+        "sdf",
+        s(&m),
+        "--grid",
+        "4",
+        "-o",
+        s(&grid),
+        "--occupancy",
+        s(&grid),
+    ]);
+    assert!(err.contains("-o and --occupancy both write to"), "{err}");
+    let err = fails(&[
+        "sdf",
+        s(&m),
+        "--grid",
+        "4",
+        "-o",
+        "-",
+        "--closest-triangle",
+        "-",
+    ]);
+    assert!(err.contains("stdout"), "{err}");
+    assert!(!grid.exists());
     let err = fails(&[
         "sdf",
         s(&m),
@@ -1364,4 +1391,29 @@ fn closing_stdout_early_exits_zero() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// `--misses drop` drops the points with no closest point within their distance
+/// even when no printed field needs the closest point.
+#[test]
+fn dropped_misses_do_not_depend_on_the_fields() {
+    let dir = Scratch::new();
+    let cube = dir.file("cube.obj", CUBE_OBJ);
+    let pts = "2,0.5,0.5\n0.5,0.5,0.5\n";
+    for fields in ["index,inside", "index,hit,inside", "index"] {
+        let recs = nearest(
+            &cube,
+            &[
+                "--fields",
+                fields,
+                "--misses",
+                "drop",
+                "--max-distance",
+                "0.6",
+            ],
+            pts,
+        );
+        let idx: Vec<u64> = recs.iter().map(|r| r["index"].as_u64().unwrap()).collect();
+        assert_eq!(idx, vec![1], "{fields}");
+    }
 }
