@@ -363,22 +363,7 @@ impl Schema {
                 if sign == Sign::Winding {
                     f.push(WindingNumber);
                 }
-                f.extend([
-                    Position,
-                    U,
-                    V,
-                    Triangle,
-                    Face,
-                    Mesh,
-                    MeshName,
-                    Primitive,
-                    Node,
-                    NodeName,
-                    Instance,
-                    Material,
-                    FrontFacing,
-                    GeometricNormal,
-                ]);
+                f.extend(SURFACE_FIELDS);
                 f.extend((0..attributes.entries.len()).map(Attribute));
                 f
             }
@@ -417,26 +402,29 @@ fn default_fields(query: Query, attrs: &AttributeSet, files: u32) -> Vec<Field> 
     if query == Query::All {
         f.push(HitIndex);
     }
-    f.extend([
-        T,
-        Position,
-        U,
-        V,
-        Triangle,
-        Face,
-        Mesh,
-        MeshName,
-        Primitive,
-        Node,
-        NodeName,
-        Instance,
-        Material,
-        FrontFacing,
-        GeometricNormal,
-    ]);
+    f.push(T);
+    f.extend(SURFACE_FIELDS);
     f.extend((0..attrs.entries.len()).map(Attribute));
     f
 }
+
+/// The fields that describe the surface at a hit or closest point, in record order.
+const SURFACE_FIELDS: [Field; 14] = [
+    Field::Position,
+    Field::U,
+    Field::V,
+    Field::Triangle,
+    Field::Face,
+    Field::Mesh,
+    Field::MeshName,
+    Field::Primitive,
+    Field::Node,
+    Field::NodeName,
+    Field::Instance,
+    Field::Material,
+    Field::FrontFacing,
+    Field::GeometricNormal,
+];
 
 fn parse_fields(
     names: &[String],

@@ -14,11 +14,11 @@
 //! as plain JSON to say what is wrong with it. A syntax error is named at its own
 //! line and column in the file.
 
-use super::{InputPoint, PointDefaults, Source, make_point};
-use crate::Error;
-use crate::rays::json::{ArrayElements, NotAnArray, id_error, json_id, refusal, what};
-use crate::rays::{ChunkLine, LineReader, parse_chunk, parse_number};
-use rayon::prelude::*;
+use super::{InputPoint, PointDefaults, make_point};
+use crate::rays::json::{
+    JsonArray, JsonLines, NotAnArray, ObjectParser, id_error, json_id, refusal, what,
+};
+use crate::rays::{LineReader, parse_number};
 use serde::Deserialize;
 use serde_json::Value;
 use serde_json::value::RawValue;
@@ -197,89 +197,40 @@ fn diagnose(v: &Value) -> Option<String> {
     Some(message)
 }
 
-/// JSON Lines input.
-pub struct JsonlSource {
-    reader: LineReader,
-    defaults: PointDefaults,
-    index: u64,
-    /// The current chunk's lines, back to back (reused between chunks).
-    text: Vec<u8>,
-}
+/// Point objects (`{"point":[x,y,z],...}`) with the run's defaults.
+pub struct PointObjects(pub PointDefaults);
 
-impl JsonlSource {
-    pub fn new(reader: LineReader, defaults: PointDefaults) -> JsonlSource {
-        JsonlSource {
-            reader,
-            defaults,
-            index: 0,
-            text: Vec::new(),
-        }
-    }
-}
+impl ObjectParser for PointObjects {
+    type Item = InputPoint;
 
-impl Source<InputPoint> for JsonlSource {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputPoint>) -> Result<bool, Error> {
-        // The chunk's lines go into one buffer (no allocation per line); each line
-        // is then parsed in parallel from a slice of it.
-        let mut text = std::mem::take(&mut self.text);
-        text.clear();
-        let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
-        self.reader
-            .read_chunk(max, false, &mut self.index, &mut text, &mut lines)?;
-        if lines.is_empty() {
-            self.text = text;
-            return Ok(false);
-        }
-        let defaults = &self.defaults;
-        parse_chunk(&text, &lines, out, |l, t| {
-            parse_object(l.index, l.line, l.column, t, defaults)
-        });
-        self.text = text;
-        Ok(true)
+    fn parse(&self, index: u64, line: u64, column: u64, text: &str) -> InputPoint {
+        parse_object(index, line, column, text, &self.0)
     }
 
-    fn name(&self) -> &str {
-        self.reader.name()
-    }
-}
-
-/// A JSON array of point objects, streamed element by element.
-pub struct JsonArraySource {
-    elements: ArrayElements,
-    defaults: PointDefaults,
-}
-
-impl JsonArraySource {
-    pub fn new(reader: LineReader, defaults: PointDefaults) -> JsonArraySource {
-        let not_an_array = NotAnArray {
+    fn not_an_array(&self) -> NotAnArray {
+        NotAnArray {
             object: "a JSON point file must be an array of point objects; one object per \
                      line is JSON Lines (a .jsonl name reads it)",
             other: "a JSON point file must be an array of point objects",
-        };
-        JsonArraySource {
-            elements: ArrayElements::new(reader, not_an_array),
-            defaults,
         }
     }
 }
 
-impl Source<InputPoint> for JsonArraySource {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputPoint>) -> Result<bool, Error> {
-        let items = self.elements.next_elements(max)?;
-        if items.is_empty() {
-            return Ok(false);
-        }
-        let defaults = &self.defaults;
-        out.par_extend(
-            items
-                .into_par_iter()
-                .map(|e| parse_object(e.index, e.line, e.column, &e.text, defaults)),
-        );
-        Ok(true)
-    }
+/// JSON Lines points.
+pub type JsonlSource = JsonLines<PointObjects>;
 
-    fn name(&self) -> &str {
-        self.elements.name()
+impl JsonlSource {
+    pub fn new(reader: LineReader, defaults: PointDefaults) -> JsonlSource {
+        JsonLines::with_parser(reader, PointObjects(defaults))
+    }
+}
+
+/// A JSON array of points, streamed element by element.
+pub type JsonArraySource = JsonArray<PointObjects>;
+
+impl JsonArraySource {
+    pub fn new(reader: LineReader, defaults: PointDefaults) -> JsonArraySource {
+        JsonArray::with_parser(reader, PointObjects(defaults))
     }
 }
 
@@ -592,14 +543,14 @@ mod tests {
                 seed ^= seed >> 7;
                 seed ^= seed << 17;
                 let mantissa = seed % 100_000_000_000_000_000;
-                let exp = (seed >> 57) as i32 - 64;
+                let exp = (seed >> 59) as i32 - 30;
                 *c = format!("{mantissa}e{exp}");
             }
             want.push(xyz.clone().map(|c| c.parse::<f64>().unwrap()));
             text += &format!("{{\"point\":[{},{},{}]}}\n", xyz[0], xyz[1], xyz[2]);
         }
-        text += "{\"point\":[1e39,-1.7976931348623157e308,9007199254740993]}\n";
-        want.push([1e39, -f64::MAX, 9007199254740992.0]);
+        text += "{\"point\":[1e38,-3.4e38,9007199254740993]}\n";
+        want.push([1e38, -3.4e38, 9007199254740992.0]);
         let (points, _) = read("p.jsonl", text.as_bytes()).unwrap();
         for (p, w) in points.iter().zip(&want) {
             let got = p.point.as_ref().unwrap().position.to_array();

@@ -105,7 +105,7 @@ impl PointFormat {
 }
 
 /// Builds a validated [`Point`], naming what is wrong: every coordinate must be
-/// finite, and `max_distance` (the point's own, else the default) a number from 0
+/// finite and within f32's range, and `max_distance` (the point's own, else the default) a number from 0
 /// to +inf.
 pub fn make_point(
     xyz: [f64; 3],
@@ -115,6 +115,16 @@ pub fn make_point(
     if !xyz.iter().all(|c| c.is_finite()) {
         return Err(format!(
             "point ({}, {}, {}) is not finite",
+            Num(xyz[0]),
+            Num(xyz[1]),
+            Num(xyz[2])
+        ));
+    }
+    // Distances are squared in f64 and rays are traced in f32: coordinates stay
+    // within f32's range, so neither overflows.
+    if xyz.iter().any(|c| c.abs() > f32::MAX as f64) {
+        return Err(format!(
+            "point ({}, {}, {}) is beyond the range of 32-bit floats (|x| ≤ 3.4e38)",
             Num(xyz[0]),
             Num(xyz[1]),
             Num(xyz[2])
@@ -223,8 +233,10 @@ mod tests {
     #[test]
     fn points_are_validated_naming_what_is_wrong() {
         let d = PointDefaults::default();
-        let p = make_point([1.0, -2.5, 1e300], None, &d).unwrap();
-        assert_eq!(p.position, DVec3::new(1.0, -2.5, 1e300));
+        let p = make_point([1.0, -2.5, 1e38], None, &d).unwrap();
+        assert_eq!(p.position, DVec3::new(1.0, -2.5, 1e38));
+        let far = make_point([1.0, -2.5, 1e300], None, &d).unwrap_err();
+        assert!(far.contains("beyond the range of 32-bit floats"), "{far}");
         assert_eq!(p.max_distance, f64::INFINITY);
         assert_eq!(
             make_point([0.0; 3], Some(2.0), &d).unwrap().max_distance,

@@ -310,28 +310,68 @@ pub(crate) fn what(v: &Value) -> String {
     }
 }
 
-/// JSON Lines input.
-pub struct JsonlSource {
+/// How one JSON object of an input becomes an item (a ray, a point): what the
+/// JSON Lines and JSON array sources of every kind of input share.
+pub trait ObjectParser: Send + Sync {
+    type Item: Send;
+    /// The item of the object `text`, the `index`-th of the input, starting at
+    /// `line` and 1-based `column`.
+    fn parse(&self, index: u64, line: u64, column: u64, text: &str) -> Self::Item;
+
+    /// What the messages say when a JSON file is not an array.
+    fn not_an_array(&self) -> NotAnArray;
+}
+
+/// Ray objects (`{"origin":...,"direction":...}`) with the run's defaults.
+pub struct RayObjects(pub RayDefaults);
+
+impl ObjectParser for RayObjects {
+    type Item = InputRay;
+
+    fn parse(&self, index: u64, line: u64, column: u64, text: &str) -> InputRay {
+        parse_object(index, line, column, text, &self.0)
+    }
+
+    fn not_an_array(&self) -> NotAnArray {
+        NotAnArray {
+            object: "a JSON ray file must be an array of ray objects; one object per \
+                     line is JSON Lines (--input-format jsonl, or a .jsonl name)",
+            other: "a JSON ray file must be an array of ray objects",
+        }
+    }
+}
+
+/// JSON Lines input: one object per line, parsed by `P`.
+pub struct JsonLines<P> {
     reader: LineReader,
-    defaults: RayDefaults,
+    parser: P,
     index: u64,
     /// The current chunk's lines, back to back (reused between chunks).
     text: Vec<u8>,
 }
 
+/// JSON Lines rays.
+pub type JsonlSource = JsonLines<RayObjects>;
+
 impl JsonlSource {
     pub fn new(reader: LineReader, defaults: RayDefaults) -> JsonlSource {
-        JsonlSource {
+        JsonLines::with_parser(reader, RayObjects(defaults))
+    }
+}
+
+impl<P: ObjectParser> JsonLines<P> {
+    pub fn with_parser(reader: LineReader, parser: P) -> Self {
+        JsonLines {
             reader,
-            defaults,
+            parser,
             index: 0,
             text: Vec::new(),
         }
     }
 }
 
-impl Source<InputRay> for JsonlSource {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+impl<P: ObjectParser> Source<P::Item> for JsonLines<P> {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<P::Item>) -> Result<bool, Error> {
         // The chunk's lines go into one buffer (no allocation per line); each line
         // is then parsed in parallel from a slice of it.
         let mut text = std::mem::take(&mut self.text);
@@ -343,9 +383,9 @@ impl Source<InputRay> for JsonlSource {
             self.text = text;
             return Ok(false);
         }
-        let defaults = &self.defaults;
+        let parser = &self.parser;
         parse_chunk(&text, &lines, out, |l, t| {
-            parse_object(l.index, l.line, l.column, t, defaults)
+            parser.parse(l.index, l.line, l.column, t)
         });
         self.text = text;
         Ok(true)
@@ -356,37 +396,41 @@ impl Source<InputRay> for JsonlSource {
     }
 }
 
-/// A JSON array of ray objects, streamed element by element.
-pub struct JsonArraySource {
+/// A JSON array of objects parsed by `P`, streamed element by element.
+pub struct JsonArray<P> {
     elements: ArrayElements,
-    defaults: RayDefaults,
+    parser: P,
 }
+
+/// A JSON array of rays.
+pub type JsonArraySource = JsonArray<RayObjects>;
 
 impl JsonArraySource {
     pub fn new(reader: LineReader, defaults: RayDefaults) -> JsonArraySource {
-        let not_an_array = NotAnArray {
-            object: "a JSON ray file must be an array of ray objects; one object per \
-                     line is JSON Lines (--input-format jsonl, or a .jsonl name)",
-            other: "a JSON ray file must be an array of ray objects",
-        };
-        JsonArraySource {
-            elements: ArrayElements::new(reader, not_an_array),
-            defaults,
+        JsonArray::with_parser(reader, RayObjects(defaults))
+    }
+}
+
+impl<P: ObjectParser> JsonArray<P> {
+    pub fn with_parser(reader: LineReader, parser: P) -> Self {
+        JsonArray {
+            elements: ArrayElements::new(reader, parser.not_an_array()),
+            parser,
         }
     }
 }
 
-impl Source<InputRay> for JsonArraySource {
-    fn next_chunk(&mut self, max: usize, out: &mut Vec<InputRay>) -> Result<bool, Error> {
+impl<P: ObjectParser> Source<P::Item> for JsonArray<P> {
+    fn next_chunk(&mut self, max: usize, out: &mut Vec<P::Item>) -> Result<bool, Error> {
         let items = self.elements.next_elements(max)?;
         if items.is_empty() {
             return Ok(false);
         }
-        let defaults = &self.defaults;
+        let parser = &self.parser;
         out.par_extend(
             items
                 .into_par_iter()
-                .map(|e| parse_object(e.index, e.line, e.column, &e.text, defaults)),
+                .map(|e| parser.parse(e.index, e.line, e.column, &e.text)),
         );
         Ok(true)
     }
@@ -398,7 +442,7 @@ impl Source<InputRay> for JsonArraySource {
 
 /// What the messages say when a JSON file is not an array: `object` when it starts
 /// with `{` (JSON Lines, most likely), `other` otherwise.
-pub(crate) struct NotAnArray {
+pub struct NotAnArray {
     pub object: &'static str,
     pub other: &'static str,
 }

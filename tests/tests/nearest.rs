@@ -1417,3 +1417,14 @@ fn dropped_misses_do_not_depend_on_the_fields() {
         assert_eq!(idx, vec![1], "{fields}");
     }
 }
+
+/// Coordinates beyond the range of 32-bit floats are bad points, not overflows.
+#[test]
+fn points_beyond_the_f32_range_are_bad_points() {
+    let dir = Scratch::new();
+    let cube = dir.file("cube.obj", CUBE_OBJ);
+    let (_, err) = nearest_fails(&cube, &[], "1e300,0,0\n");
+    assert!(err.contains("<stdin>:1:") && err.contains("range"), "{err}");
+    let recs = nearest(&cube, &["--fields", "index,distance"], "1e30,0,0\n");
+    assert!(num(&recs[0], "distance") > 9.9e29, "{recs:?}");
+}
