@@ -6,9 +6,9 @@
 # beside Open3D, libigl and FCPW, and `raypick sdf` beside Open3D's signed distance
 # on the same grid; writes the report with bench/report.py.
 #
-#   bench/run.sh            full run (7-10 minutes on 2 cores, then about 10 more for
-#                           the point queries, whose slowest peers take seconds per
-#                           query; about 1.2 GB of scratch)
+#   bench/run.sh            full run (about 20 minutes on 2 cores, then about 20 more
+#                           for the point queries, whose slowest peers take seconds
+#                           per query; about 1.2 GB of scratch)
 #   bench/run.sh --quick    smaller scenes, fewer points and repeats, a 64^3 sdf grid
 #   bench/run.sh --no-embree
 #   bench/run.sh --no-peers    the point queries of raypick only
