@@ -15,7 +15,7 @@
 //! ([`OnError::Skip`]) or become error records ([`OnError::Record`]).
 //!
 //! [`run_points`] is the same pipeline for query points (`nearest`): one
-//! [`Job`] says what the items of a run are, how a chunk is answered and what
+//! `Job` says what the items of a run are, how a chunk is answered and what
 //! records an answer becomes; everything else (chunks, order, errors, the
 //! writer) is shared.
 

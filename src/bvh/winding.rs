@@ -148,8 +148,8 @@ impl Sums {
     }
 }
 
-/// The winding-number moments of a tree: one [`Slot`] per child slot per node,
-/// and per leaf block which lanes are mirrored.
+/// The winding-number moments of a tree: the moments of every child slot of every
+/// node, and per leaf block which lanes are mirrored.
 pub struct Moments {
     slots: Vec<NodeMoments>,
     /// Bit i of block b: lane i's triangle counts with B and C swapped.

@@ -2,7 +2,7 @@
 //! winding number, answered for batches of points by [`Points`].
 //!
 //! What a point needs is computed and nothing more ([`PointQuery`]): the closest
-//! point walks the tree by box distance ([`Bvh::nearest_many`]); inside/outside
+//! point walks the tree by box distance ([`crate::bvh::Bvh::nearest_many`]); inside/outside
 //! comes from the generalized winding number ([`Sign::Winding`]: `w > 1/2`, which
 //! stays meaningful for meshes with holes, self-intersections or flipped parts)
 //! or from ray parity ([`Sign::Rays`]: several rays from the point, each counting

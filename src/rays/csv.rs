@@ -335,21 +335,14 @@ impl Source<InputRay> for CsvSource {
         // The chunk's lines go into one buffer (no allocation per line); the
         // parsing of each line then runs in parallel over slices of it.
         let mut text = std::mem::take(&mut self.text);
-        text.clear();
         let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
-        if let Some((line, t)) = self.pending.take() {
-            text.extend_from_slice(t.as_bytes());
-            lines.push(ChunkLine {
-                index: self.index,
-                line,
-                column: 1,
-                start: 0,
-                end: text.len(),
-            });
-            self.index += 1;
-        }
-        self.reader
-            .read_chunk(max, true, &mut self.index, &mut text, &mut lines)?;
+        self.reader.read_csv_chunk(
+            max,
+            self.pending.take(),
+            &mut self.index,
+            &mut text,
+            &mut lines,
+        )?;
         if lines.is_empty() {
             self.text = text;
             return Ok(false);

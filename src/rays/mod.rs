@@ -405,6 +405,33 @@ pub(crate) struct ChunkLine {
 }
 
 impl LineReader {
+    /// [`LineReader::read_chunk`] of a CSV source (comments skipped) into emptied
+    /// `text` and `lines`, starting with the data line `pending` that header
+    /// detection read ahead, if any.
+    pub(crate) fn read_csv_chunk(
+        &mut self,
+        max: usize,
+        pending: Option<(u64, String)>,
+        index: &mut u64,
+        text: &mut Vec<u8>,
+        lines: &mut Vec<ChunkLine>,
+    ) -> Result<(), Error> {
+        text.clear();
+        lines.clear();
+        if let Some((line, t)) = pending {
+            text.extend_from_slice(t.as_bytes());
+            lines.push(ChunkLine {
+                index: *index,
+                line,
+                column: 1,
+                start: 0,
+                end: text.len(),
+            });
+            *index += 1;
+        }
+        self.read_chunk(max, true, index, text, lines)
+    }
+
     /// Appends the next data lines to `text` and their places to `lines`, until
     /// `lines` holds `max`, the input ends, or (once `lines` holds one) nothing more
     /// is buffered: a co-process that writes one line and waits for its answer is
