@@ -268,10 +268,41 @@ impl Bvh {
             }
             let node = &self.nodes[e.child as usize];
             let d2 = lower_bounds(node, &q);
-            // Children within the bound, farthest pushed first so the nearest pops first.
+            // Leaf children within the bound are visited at once, nearest first
+            // (the bound is usually tight already: it comes from the previous
+            // point's answer); inner children within it go on the stack, farthest
+            // first so the nearest pops first.
+            let leaves = (node.valid & !node.inner) as u32;
             let mut order = [(0f32, 0usize); 8];
             let mut n = 0;
-            let mut m = node.valid as u32;
+            let mut m = leaves;
+            while m != 0 {
+                let slot = m.trailing_zeros() as usize;
+                m &= m - 1;
+                if d2[slot] <= best.bound {
+                    let mut k = n;
+                    while k > 0 && order[k - 1].0 > d2[slot] {
+                        order[k] = order[k - 1];
+                        k -= 1;
+                    }
+                    order[k] = (d2[slot], slot);
+                    n += 1;
+                }
+            }
+            for &(d, slot) in &order[..n] {
+                if d > best.bound {
+                    break;
+                }
+                let mut left = node.count[slot] as u32;
+                let mut b = node.child[slot];
+                while left > 0 {
+                    best.block(self, p, b, left.min(4), &q);
+                    left = left.saturating_sub(4);
+                    b += 1;
+                }
+            }
+            let mut n = 0;
+            let mut m = (node.valid & node.inner) as u32;
             while m != 0 {
                 let slot = m.trailing_zeros() as usize;
                 m &= m - 1;
@@ -287,10 +318,9 @@ impl Bvh {
             }
             stack.make_room();
             for &(d, slot) in &order[..n] {
-                let inner = node.inner >> slot & 1 == 1;
                 stack.push(Entry {
                     child: node.child[slot],
-                    count: if inner { 0 } else { node.count[slot] as u32 },
+                    count: 0,
                     d2: d,
                 });
             }
