@@ -202,11 +202,12 @@ impl Walk for Nearest<'_> {
         // The block (and its lanes) that answered the previous point.
         let mut warm = (u32::MAX, 0);
         for (&(p, max_distance), out) in self.points.iter().zip(self.out.iter_mut()) {
+            let q = Query::new(p);
             let mut best = Best::new(max_distance * max_distance);
             if warm.0 != u32::MAX {
-                best.block(bvh, p, warm.0, warm.1, &Query::new(p));
+                best.block(bvh, p, warm.0, warm.1, &q);
             }
-            bvh.walk_point(p, &mut best, &mut stack);
+            bvh.walk_point(p, &q, &mut best, &mut stack);
             if best.found {
                 warm = (best.block, best.lanes);
             }
@@ -241,10 +242,9 @@ impl Bvh {
         });
     }
 
-    /// Walks the tree from the root for `p`, improving `best`.
+    /// Walks the tree from the root for `p` (`q`: as the f32 bounds see it), improving `best`.
     #[inline(always)]
-    fn walk_point(&self, p: DVec3, best: &mut Best, stack: &mut Stack<Entry>) {
-        let q = Query::new(p);
+    fn walk_point(&self, p: DVec3, q: &Query, best: &mut Best, stack: &mut Stack<Entry>) {
         stack.clear();
         stack.make_room();
         stack.push(Entry {
@@ -260,14 +260,14 @@ impl Bvh {
                 let mut left = e.count;
                 let mut b = e.child;
                 while left > 0 {
-                    best.block(self, p, b, left.min(4), &q);
+                    best.block(self, p, b, left.min(4), q);
                     left = left.saturating_sub(4);
                     b += 1;
                 }
                 continue;
             }
             let node = &self.nodes[e.child as usize];
-            let d2 = lower_bounds(node, &q);
+            let d2 = lower_bounds(node, q);
             // Leaf children within the bound are visited at once, nearest first
             // (the bound is usually tight already: it comes from the previous
             // point's answer); inner children within it go on the stack, farthest
@@ -296,7 +296,7 @@ impl Bvh {
                 let mut left = node.count[slot] as u32;
                 let mut b = node.child[slot];
                 while left > 0 {
-                    best.block(self, p, b, left.min(4), &q);
+                    best.block(self, p, b, left.min(4), q);
                     left = left.saturating_sub(4);
                     b += 1;
                 }

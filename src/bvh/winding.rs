@@ -250,14 +250,16 @@ impl Moments {
         while let Some(index) = stack.pop() {
             let node = &bvh.nodes[index as usize];
             let moments = &self.slots[index as usize];
-            let is_far = far_slots(moments, q, beta2);
+            let (r, d2) = offsets(moments, q);
+            let is_far: [bool; 8] =
+                std::array::from_fn(|l| d2[l] > beta2 * moments.radius2[l] as f64);
             let far_mask = is_far
                 .iter()
                 .enumerate()
                 .fold(0u8, |m, (l, f)| m | ((*f as u8) << l))
                 & node.valid;
             let terms = if far_mask != 0 {
-                expansion8(moments, q)
+                expansion8(moments, &r, &d2)
             } else {
                 [0.0; 8]
             };
@@ -323,16 +325,16 @@ fn lanes(f: impl FnMut(usize) -> f32) -> Lanes {
 }
 
 /// For each of a node's slots, `4π` times its winding number at `q` from its
-/// expansion about its centre (it counts where [`far_slots`] says so). As loops over the eight lanes that
-/// the compiler vectorises: `r = c - q` and `1/|r|` in f64 (exact however far
+/// expansion about its centre, from the slots' offsets `r = c - q` and their
+/// squared lengths `d2` ([`offsets`]; a slot counts where `q` lies beyond `β`
+/// times its radius). As loops over the eight lanes that the compiler vectorises: `r = c - q` and `1/|r|` in f64 (exact however far
 /// from the origin the mesh lies), the terms in f32 (their relative rounding,
 /// about 1e-7, is far below the expansion's own error). Each order's moments are
 /// multiplied by `1/|r|²` step by step and the unit vector `r/|r|` carries the
 /// direction, so no intermediate overflows for tiny or huge meshes.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane loops, written for the vectoriser
-fn expansion8(s: &NodeMoments, q: DVec3) -> [f64; 8] {
-    let (r, d2) = offsets(s, q);
+fn expansion8(s: &NodeMoments, r: &[[f64; 8]; 3], d2: &[f64; 8]) -> [f64; 8] {
     let inv64: [f64; 8] = std::array::from_fn(|l| 1.0 / d2[l].sqrt());
     let inv = lanes(|l| inv64[l] as f32);
     let inv2 = lanes(|l| (inv64[l] * inv64[l]) as f32);
@@ -400,13 +402,6 @@ fn offsets(s: &NodeMoments, q: DVec3) -> ([[f64; 8]; 3], [f64; 8]) {
     (r, d2)
 }
 
-/// Whether `q` lies beyond `β` times each slot's radius (`beta2` = β²).
-#[inline(always)]
-fn far_slots(s: &NodeMoments, q: DVec3, beta2: f64) -> [bool; 8] {
-    let (_, d2) = offsets(s, q);
-    std::array::from_fn(|l| d2[l] > beta2 * s.radius2[l] as f64)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -435,7 +430,8 @@ mod tests {
                 .iter()
                 .map(|(t, _)| solid_angle::winding(q, t[0], t[1], t[2]))
                 .sum();
-            let terms = expansion8(&node, q);
+            let (r, d2) = offsets(&node, q);
+            let terms = expansion8(&node, &r, &d2);
             let approx = terms[0] / (4.0 * std::f64::consts::PI);
             let err = (exact - approx).abs();
             // Second order: the error falls with the fifth power of the distance
