@@ -32,7 +32,7 @@ use crate::rays::csv::{
     Separator, closest_cells, distance, is_header, missing_columns, normalised, number,
     separator_hint, shown, split_cells, with_cells,
 };
-use crate::rays::{ChunkLine, LineReader, RayId, parse_chunk};
+use crate::rays::{LineReader, RayId};
 
 /// Every column name raypick reads, in the order of the headerless layout.
 const NAMES: [&str; 5] = ["x", "y", "z", "max_distance", "id"];
@@ -122,26 +122,16 @@ impl Source<InputPoint> for CsvSource {
         }
         // The chunk's lines go into one buffer (no allocation per line); the
         // parsing of each line then runs in parallel over slices of it.
-        let mut text = std::mem::take(&mut self.text);
-        let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
+        let cols = self.columns.as_ref().expect("header read");
+        let defaults = &self.defaults;
         self.reader.read_csv_chunk(
             max,
             self.pending.take(),
             &mut self.index,
-            &mut text,
-            &mut lines,
-        )?;
-        if lines.is_empty() {
-            self.text = text;
-            return Ok(false);
-        }
-        let cols = self.columns.as_ref().expect("header read");
-        let defaults = &self.defaults;
-        parse_chunk(&text, &lines, out, |l, t| {
-            parse_line(l.index, l.line, t, cols, defaults)
-        });
-        self.text = text;
-        Ok(true)
+            &mut self.text,
+            out,
+            |l, t| parse_line(l.index, l.line, t, cols, defaults),
+        )
     }
 
     fn name(&self) -> &str {

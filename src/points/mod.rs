@@ -171,11 +171,7 @@ pub fn open_reader(
     let mut reader = line_reader(&name, reader)?;
     let format = match format.or_else(|| path.and_then(PointFormat::of_path)) {
         Some(f) => f,
-        None => match reader.first_non_blank_byte()? {
-            Some(b'{') => PointFormat::Jsonl,
-            Some(b'[') => PointFormat::Json,
-            _ => PointFormat::Csv,
-        },
+        None => reader.sniff([PointFormat::Csv, PointFormat::Jsonl, PointFormat::Json])?,
     };
     Ok(match format {
         PointFormat::Csv => Box::new(csv::CsvSource::new(reader, defaults)),

@@ -9,10 +9,7 @@
 //! are skipped but counted for line numbers. Quoted cells (RFC 4180, within one line)
 //! are understood, so ids may hold commas or spaces.
 
-use super::{
-    ChunkLine, InputRay, LineReader, RayDefaults, RayId, Source, make_ray, parse_chunk,
-    parse_number,
-};
+use super::{InputRay, LineReader, RayDefaults, RayId, Source, make_ray, parse_number};
 use crate::Error;
 
 /// How the cells of a line are separated; one file uses one separator, the one
@@ -334,26 +331,16 @@ impl Source<InputRay> for CsvSource {
         }
         // The chunk's lines go into one buffer (no allocation per line); the
         // parsing of each line then runs in parallel over slices of it.
-        let mut text = std::mem::take(&mut self.text);
-        let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
+        let cols = self.columns.as_ref().expect("header read");
+        let defaults = &self.defaults;
         self.reader.read_csv_chunk(
             max,
             self.pending.take(),
             &mut self.index,
-            &mut text,
-            &mut lines,
-        )?;
-        if lines.is_empty() {
-            self.text = text;
-            return Ok(false);
-        }
-        let cols = self.columns.as_ref().expect("header read");
-        let defaults = &self.defaults;
-        parse_chunk(&text, &lines, out, |l, t| {
-            parse_line(l.index, l.line, t, cols, defaults)
-        });
-        self.text = text;
-        Ok(true)
+            &mut self.text,
+            out,
+            |l, t| parse_line(l.index, l.line, t, cols, defaults),
+        )
     }
 
     fn name(&self) -> &str {

@@ -188,11 +188,7 @@ pub fn open_reader(
     });
     let format = match format.or(by_ext) {
         Some(f) => f,
-        None => match reader.first_non_blank_byte()? {
-            Some(b'{') => RayFormat::Jsonl,
-            Some(b'[') => RayFormat::Json,
-            _ => RayFormat::Csv,
-        },
+        None => reader.sniff([RayFormat::Csv, RayFormat::Jsonl, RayFormat::Json])?,
     };
     Ok(match format {
         RayFormat::Csv => Box::new(csv::CsvSource::new(reader, defaults)),
@@ -405,19 +401,33 @@ pub(crate) struct ChunkLine {
 }
 
 impl LineReader {
-    /// [`LineReader::read_chunk`] of a CSV source (comments skipped) into emptied
-    /// `text` and `lines`, starting with the data line `pending` that header
-    /// detection read ahead, if any.
-    pub(crate) fn read_csv_chunk(
+    /// The format an input names by its first byte that is not whitespace: `{`
+    /// JSON Lines, `[` JSON, anything else CSV; `formats` are the caller's
+    /// `[csv, jsonl, json]`.
+    pub(crate) fn sniff<F: Copy>(&mut self, formats: [F; 3]) -> Result<F, Error> {
+        let [csv, jsonl, json] = formats;
+        Ok(match self.first_non_blank_byte()? {
+            Some(b'{') => jsonl,
+            Some(b'[') => json,
+            _ => csv,
+        })
+    }
+
+    /// The next chunk of a CSV source (comments skipped): its data lines, starting
+    /// with the line `pending` that header detection read ahead, read into `text`
+    /// (reused between chunks) and parsed in parallel by `parse` into `out`.
+    /// Returns false once the input is exhausted and nothing was read.
+    pub(crate) fn read_csv_chunk<T: Send>(
         &mut self,
         max: usize,
         pending: Option<(u64, String)>,
         index: &mut u64,
         text: &mut Vec<u8>,
-        lines: &mut Vec<ChunkLine>,
-    ) -> Result<(), Error> {
+        out: &mut Vec<T>,
+        parse: impl Fn(&ChunkLine, &str) -> T + Sync + Send,
+    ) -> Result<bool, Error> {
         text.clear();
-        lines.clear();
+        let mut lines: Vec<ChunkLine> = Vec::with_capacity(max.min(1 << 16));
         if let Some((line, t)) = pending {
             text.extend_from_slice(t.as_bytes());
             lines.push(ChunkLine {
@@ -429,7 +439,12 @@ impl LineReader {
             });
             *index += 1;
         }
-        self.read_chunk(max, true, index, text, lines)
+        self.read_chunk(max, true, index, text, &mut lines)?;
+        if lines.is_empty() {
+            return Ok(false);
+        }
+        parse_chunk(text, &lines, out, parse);
+        Ok(true)
     }
 
     /// Appends the next data lines to `text` and their places to `lines`, until
