@@ -20,7 +20,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use raypick::output::Destination;
 use raypick::points::{InputPoint, PointDefaults};
-use raypick::query::{PointAnswer, PointQuery, Sign};
+use raypick::query::{PointAnswer, PointQuery};
 use raypick::query::{Query, Traced};
 use raypick::rays::camera::Camera;
 use raypick::rays::{InputRay, Ray, RayDefaults};
@@ -45,11 +45,9 @@ fn run_rays(c: &Bench, query: Query, common: &Common) -> Result<(), Error> {
         .loaded_in(load_s)
         .build(scene);
     let tracer = engine.tracer();
-    let mut times = Vec::new();
     let mut hits = 0;
     let mut out = vec![None; rays.len()];
-    for _ in 0..c.repeat {
-        let t = Instant::now();
+    let times = repeated(c.repeat, common, "trace", || {
         hits = match query {
             Query::Closest | Query::Any => {
                 if query == Query::Any {
@@ -68,12 +66,7 @@ fn run_rays(c: &Bench, query: Query, common: &Common) -> Result<(), Error> {
                 })
                 .count(),
         };
-        times.push(t.elapsed().as_secs_f64());
-        if !common.quiet {
-            note!("raypick bench: trace {:.4} s", times[times.len() - 1]);
-        }
-    }
-    times.sort_by(f64::total_cmp);
+    });
     let median = times[times.len() / 2];
     let report = serde_json::json!({
         "triangles": engine.scene().triangles().len(),
@@ -105,25 +98,18 @@ fn run_points(c: &Bench, query: &PointQuery, common: &Common) -> Result<(), Erro
         .build(scene);
     let pts = engine.points();
     let t = Instant::now();
-    if query.winding_number || (query.inside && query.sign == Sign::Winding) {
+    if query.needs_winding() {
         pts.moments();
     }
     let moments_s = t.elapsed().as_secs_f64();
     let mut out = vec![PointAnswer::default(); points.len()];
-    let mut times = Vec::new();
-    for _ in 0..c.repeat {
-        let t = Instant::now();
-        pts.answer_many(&points, query, &mut out);
-        times.push(t.elapsed().as_secs_f64());
-        if !common.quiet {
-            note!("raypick bench: query {:.4} s", times[times.len() - 1]);
-        }
-    }
+    let times = repeated(c.repeat, common, "query", || {
+        pts.answer_many(&points, query, &mut out)
+    });
     let hits = out
         .iter()
         .filter(|a| a.inside.unwrap_or(a.nearest.is_some()))
         .count();
-    times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];
     let report = serde_json::json!({
         "triangles": engine.scene().triangles().len(),
@@ -180,6 +166,22 @@ fn read_points(path: &Path) -> Result<Vec<(DVec3, f64)>, Error> {
         }
     }
     Ok(all)
+}
+
+/// Runs `work` `repeat` times (at least once), printing each time unless quiet;
+/// returns the seconds, sorted.
+fn repeated(repeat: usize, common: &Common, what: &str, mut work: impl FnMut()) -> Vec<f64> {
+    let mut times = Vec::with_capacity(repeat);
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        work();
+        times.push(t.elapsed().as_secs_f64());
+        if !common.quiet {
+            note!("raypick bench: {what} {:.4} s", times[times.len() - 1]);
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    times
 }
 
 fn bench_rays(rays: &BenchRays, scene: &Scene) -> Result<Vec<Ray>, Error> {

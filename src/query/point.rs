@@ -90,6 +90,13 @@ impl Default for PointQuery {
     }
 }
 
+impl PointQuery {
+    /// Whether the query needs the winding number (itself, or for the sign).
+    pub fn needs_winding(&self) -> bool {
+        self.winding_number || (self.inside && self.sign == Sign::Winding)
+    }
+}
+
 /// The answer for one point: each part present when the query asked for it
 /// (`nearest` is None also for a point with nothing within its largest distance).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -160,7 +167,7 @@ impl<'a> Points<'a> {
         out: &mut [PointAnswer],
     ) {
         assert_eq!(points.len(), out.len(), "one answer per point");
-        if query.winding_number || (query.inside && query.sign == Sign::Winding) {
+        if query.needs_winding() {
             self.moments();
         }
         if points.len() < SORT_MIN {
@@ -194,7 +201,7 @@ impl<'a> Points<'a> {
             }
         }
         let by_winding = query.inside && query.sign == Sign::Winding;
-        if query.winding_number || by_winding {
+        if query.needs_winding() {
             let moments = self.moments();
             let beta = query.accuracy.beta();
             let mut stack = Vec::new();
